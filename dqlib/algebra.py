@@ -1,0 +1,449 @@
+"""Dual-quaternion algebra on NumPy arrays (Section II of the paper).
+
+A dual quaternion ``x = P + eps D`` is stored as a float array whose last axis
+holds the eight coefficients in the paper's ``vec`` order (eq. (1)), which is
+also DQ Robotics' ``vec8`` order::
+
+    [P.w, P.i, P.j, P.k, D.w, D.i, D.j, D.k]
+
+Every function broadcasts over leading axes, so one pose ``(8,)`` and a
+trajectory ``(T, 8)`` go through the same code.  Quaternions are ``(..., 4)``
+arrays ``[w, i, j, k]`` and translations ``(..., 3)`` arrays ``[x, y, z]``.
+
+The public functions validate their input (see :mod:`dqlib._validation`);
+the underscore-prefixed versions skip the checks and are what the rest of the
+package calls in inner loops.
+"""
+
+import numpy as np
+
+from ._validation import (
+    UNIT_TOLERANCE,
+    as_array,
+    as_dual_quaternion,
+    as_quaternion,
+    as_unit_dual_quaternion,
+    unit_residual,
+)
+
+__all__ = [
+    "C8",
+    "conj",
+    "mul",
+    "norm",
+    "hamiplus4",
+    "haminus4",
+    "hamiplus8",
+    "haminus8",
+    "translation",
+    "rotation",
+    "is_unit",
+    "normalize",
+    "quaternion_from_axis_angle",
+    "from_rotation_translation",
+    "random_unit",
+    "UNIT_TOLERANCE",
+]
+
+
+def _hamiplus4_basis():
+    # H+4(q) = sum_k q_k T[k]; rows of H+4(q) as in DQ Robotics' hamiplus4.
+    t = np.zeros((4, 4, 4))
+    rows = [[(0, 1), (1, -1), (2, -1), (3, -1)],
+            [(1, 1), (0, 1), (3, -1), (2, 1)],
+            [(2, 1), (3, 1), (0, 1), (1, -1)],
+            [(3, 1), (2, -1), (1, 1), (0, 1)]]
+    for i, row in enumerate(rows):
+        for j, (k, sign) in enumerate(row):
+            t[k, i, j] = sign
+    return t
+
+
+def _haminus4_basis():
+    t = np.zeros((4, 4, 4))
+    rows = [[(0, 1), (1, -1), (2, -1), (3, -1)],
+            [(1, 1), (0, 1), (3, 1), (2, -1)],
+            [(2, 1), (3, -1), (0, 1), (1, 1)],
+            [(3, 1), (2, 1), (1, -1), (0, 1)]]
+    for i, row in enumerate(rows):
+        for j, (k, sign) in enumerate(row):
+            t[k, i, j] = sign
+    return t
+
+
+def _block8(basis4):
+    # H8(x) = [[H4(P), 0], [H4(D), H4(P)]] as a linear map of x, shape (8, 8, 8).
+    t = np.zeros((8, 8, 8))
+    t[:4, :4, :4] = basis4
+    t[:4, 4:, 4:] = basis4
+    t[4:, 4:, :4] = basis4
+    return t
+
+
+_T_PLUS4 = _hamiplus4_basis().reshape(4, 16)
+_T_MINUS4 = _haminus4_basis().reshape(4, 16)
+_T_PLUS8 = _block8(_hamiplus4_basis()).reshape(8, 64)
+_T_MINUS8 = _block8(_haminus4_basis()).reshape(8, 64)
+_C8_DIAG = np.array([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
+_C4_DIAG = _C8_DIAG[:4]
+
+
+# --- unchecked kernels (internal) -------------------------------------------
+
+def _hamiplus8(x):
+    return (x @ _T_PLUS8).reshape(x.shape[:-1] + (8, 8))
+
+
+def _haminus8(x):
+    return (x @ _T_MINUS8).reshape(x.shape[:-1] + (8, 8))
+
+
+def _mul(a, b):
+    return np.matmul(_hamiplus8(a), b[..., None])[..., 0]
+
+
+def _qmul(a, b):
+    h = (a @ _T_PLUS4).reshape(a.shape[:-1] + (4, 4))
+    return np.matmul(h, b[..., None])[..., 0]
+
+
+def _conj(x):
+    return x * _C8_DIAG
+
+
+def _translation(x):
+    primary, dual = x[..., :4], x[..., 4:]
+    return 2.0 * _qmul(dual, primary * _C4_DIAG)[..., 1:]
+
+
+def _from_rotation_translation(r, p):
+    p4 = np.concatenate([np.zeros(p.shape[:-1] + (1,)), p], axis=-1)
+    r, p4 = np.broadcast_arrays(r, p4)
+    return np.concatenate([r, 0.5 * _qmul(p4, r)], axis=-1)
+
+
+# --- public API ----------------------------------------------------------------
+
+def C8():
+    """Return the 8x8 conjugation matrix ``C8 = diag(1,-1,-1,-1,1,-1,-1,-1)``.
+
+    It satisfies ``vec(x*) = C8 vec(x)`` (Section II, after eq. (1)).
+
+    Returns
+    -------
+    numpy.ndarray
+        A new ``(8, 8)`` array (safe to modify).
+
+    Examples
+    --------
+    >>> import numpy as np, dqlib
+    >>> x = np.arange(8.0)
+    >>> bool(np.allclose(dqlib.C8() @ x, dqlib.conj(x)))
+    True
+    """
+    return np.diag(_C8_DIAG)
+
+
+def conj(x):
+    """Conjugate ``x* = P* + eps D*`` of dual quaternions.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+        ``C8 vec(x)``; for unit ``x`` this is the inverse, ``x* x = 1``.
+
+    Raises
+    ------
+    ValueError
+        On a wrong trailing dimension or non-finite entries.
+    """
+    return _conj(as_dual_quaternion(x, "x"))
+
+
+def mul(a, b):
+    """Dual-quaternion product ``a b``, broadcast over leading axes.
+
+    Computed as ``vec(a b) = H+(a) vec(b)`` (Section II).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 8)
+        Leading shapes must broadcast against each other.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+
+    Raises
+    ------
+    ValueError
+        On a wrong trailing dimension, non-finite entries, or leading shapes
+        that do not broadcast.
+
+    Examples
+    --------
+    >>> import numpy as np, dqlib
+    >>> i = np.array([0, 1, 0, 0, 0, 0, 0, 0.0])
+    >>> j = np.array([0, 0, 1, 0, 0, 0, 0, 0.0])
+    >>> dqlib.mul(i, j)[:4]          # i j = k
+    array([0., 0., 0., 1.])
+    """
+    a = as_dual_quaternion(a, "a")
+    b = as_dual_quaternion(b, "b")
+    try:
+        np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
+    except ValueError as exc:
+        raise ValueError(
+            f"leading shapes of a {a.shape} and b {b.shape} do not broadcast"
+        ) from exc
+    return _mul(a, b)
+
+
+def norm(x):
+    """Dual-quaternion norm ``||x|| = sqrt(x* x)``, returned as a dual number.
+
+    As in DQ Robotics, the result is a dual quaternion ``a + eps b`` with only
+    real parts: ``a = |P|`` and ``b = (P . D) / |P|``.  A unit dual quaternion
+    has norm ``1`` (``[1, 0, 0, 0, 0, 0, 0, 0]``).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+
+    Raises
+    ------
+    ValueError
+        On a wrong trailing dimension, non-finite entries, or a zero primary part.
+    """
+    x = as_dual_quaternion(x, "x")
+    primary_norm = np.linalg.norm(x[..., :4], axis=-1)
+    if np.any(primary_norm == 0.0):
+        raise ValueError("x has a zero primary part; its norm is not a dual number sqrt(x* x)")
+    out = np.zeros_like(x)
+    out[..., 0] = primary_norm
+    out[..., 4] = np.sum(x[..., :4] * x[..., 4:], axis=-1) / primary_norm
+    return out
+
+
+def hamiplus4(q):
+    """Left Hamilton operator of quaternions: ``vec4(q p) = H+4(q) vec4(p)``.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4, 4)
+    """
+    q = as_quaternion(q, "q")
+    return (q @ _T_PLUS4).reshape(q.shape[:-1] + (4, 4))
+
+
+def haminus4(q):
+    """Right Hamilton operator of quaternions: ``vec4(p q) = H-4(q) vec4(p)``.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4, 4)
+    """
+    q = as_quaternion(q, "q")
+    return (q @ _T_MINUS4).reshape(q.shape[:-1] + (4, 4))
+
+
+def hamiplus8(x):
+    """Left Hamilton operator: ``vec(x y) = H+(x) vec(y)`` (Section II, [17]).
+
+    ``H+(x) = [[H+4(P), 0], [H+4(D), H+4(P)]]`` for ``x = P + eps D``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8, 8)
+    """
+    return _hamiplus8(as_dual_quaternion(x, "x"))
+
+
+def haminus8(x):
+    """Right Hamilton operator: ``vec(y x) = H-(x) vec(y)`` (Section II, [17]).
+
+    ``H-(x) = [[H-4(P), 0], [H-4(D), H-4(P)]]`` for ``x = P + eps D``; the
+    paper writes it with a bar, as in eq. (6).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8, 8)
+    """
+    return _haminus8(as_dual_quaternion(x, "x"))
+
+
+def translation(x):
+    """Translation ``p = 2 D P*`` of unit dual quaternions ``x = r + eps (1/2) p r``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+        Unit dual quaternions.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        The vector part ``[x, y, z]`` of the pure quaternion ``p``.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` is not a unit dual quaternion (within :data:`UNIT_TOLERANCE`).
+    """
+    return _translation(as_unit_dual_quaternion(x, "x"))
+
+
+def rotation(x):
+    """Rotation ``r = P(x)`` of unit dual quaternions, shape ``(..., 4)``.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` is not a unit dual quaternion (within :data:`UNIT_TOLERANCE`).
+    """
+    return as_unit_dual_quaternion(x, "x")[..., :4].copy()
+
+
+def is_unit(x, tol=UNIT_TOLERANCE):
+    """Whether ``x* x = 1`` holds to ``tol`` (every entry of ``x* x - 1``).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+    tol : float, optional
+        Default :data:`UNIT_TOLERANCE` (``2**20`` machine epsilons).
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (...)
+    """
+    return unit_residual(as_dual_quaternion(x, "x")) <= tol
+
+
+def normalize(x):
+    """Project dual quaternions onto the unit ones: ``x ||x||^-1``.
+
+    The primary part is scaled to unit length and the component of the dual
+    part along the primary part is removed, so ``P . D = 0``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+
+    Raises
+    ------
+    ValueError
+        On a zero primary part (no rotation can be recovered).
+    """
+    x = as_dual_quaternion(x, "x")
+    primary_norm = np.linalg.norm(x[..., :4], axis=-1, keepdims=True)
+    if np.any(primary_norm == 0.0):
+        raise ValueError("x has a zero primary part and cannot be normalized")
+    primary = x[..., :4] / primary_norm
+    dual = x[..., 4:] / primary_norm
+    dual = dual - primary * np.sum(primary * dual, axis=-1, keepdims=True)
+    return np.concatenate([primary, dual], axis=-1)
+
+
+def quaternion_from_axis_angle(axis, angle):
+    """Unit quaternion ``r = cos(phi/2) + sin(phi/2) n`` (Section II).
+
+    Parameters
+    ----------
+    axis : array_like, shape (..., 3)
+        Rotation axis; normalized here, must be non-zero.
+    angle : array_like, shape (...)
+        Rotation angle ``phi`` in radians.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+    """
+    axis = as_array(axis, "axis", last_dim=3)
+    angle = as_array(angle, "angle", ndim_min=0)
+    length = np.linalg.norm(axis, axis=-1, keepdims=True)
+    if np.any(length == 0.0):
+        raise ValueError("axis must be non-zero")
+    half = 0.5 * angle[..., None]
+    return np.concatenate([np.cos(half), np.sin(half) * axis / length], axis=-1)
+
+
+def from_rotation_translation(r, p):
+    """Unit dual quaternion ``x = r + eps (1/2) p r`` (Section II).
+
+    Parameters
+    ----------
+    r : array_like, shape (..., 4)
+        Unit quaternion (rotation).
+    p : array_like, shape (..., 3)
+        Translation ``[x, y, z]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+
+    Raises
+    ------
+    ValueError
+        If ``r`` is not a unit quaternion within :data:`UNIT_TOLERANCE`.
+    """
+    r = as_quaternion(r, "r")
+    p = as_array(p, "p", last_dim=3)
+    worst = float(np.max(np.abs(np.sum(r * r, axis=-1) - 1.0)))
+    if worst > UNIT_TOLERANCE:
+        raise ValueError(
+            f"r must be a unit quaternion: | |r|^2 - 1 | = {worst:.3e} exceeds "
+            f"the tolerance {UNIT_TOLERANCE:.3e}"
+        )
+    return _from_rotation_translation(r, p)
+
+
+def random_unit(rng, size=(), translation_scale=1.0):
+    """Random unit dual quaternions: uniform rotations, Gaussian translations.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Source of randomness (pass a seeded ``np.random.default_rng(seed)``).
+    size : int or tuple of int, optional
+        Leading shape of the result.
+    translation_scale : float, optional
+        Standard deviation of each translation coordinate.
+
+    Returns
+    -------
+    numpy.ndarray, shape (*size, 8)
+    """
+    size = (size,) if np.isscalar(size) else tuple(size)
+    r = rng.standard_normal(size + (4,))
+    r /= np.linalg.norm(r, axis=-1, keepdims=True)
+    p = translation_scale * rng.standard_normal(size + (3,))
+    return _from_rotation_translation(r, p)
