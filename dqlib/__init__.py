@@ -25,4 +25,7 @@ from .algebra import (
     translation,
 )
 
+from .kinematics import PRISMATIC, REVOLUTE, SerialManipulator, dh2dq
+from .robots import comau_smart_six
+
 __version__ = "0.1.0"
