@@ -27,5 +27,18 @@ from .algebra import (
 
 from .kinematics import PRISMATIC, REVOLUTE, SerialManipulator, dh2dq
 from .robots import comau_smart_six
+from .error import disturbance_gain, error_jacobian, invariant_error, position_error
+from .designs import Design, are_gain, closed_form_gain, closed_form_gain_norm, lmi_gain, sigma_hat
+from .controllers import BaselineController, HInfController
+from .simulation import Trajectory, simulate_error_model, simulate_robot
+from .metrics import (
+    control_effort,
+    frequency_response,
+    hinf_norm,
+    l2_gain,
+    match_baseline_gain,
+    noise_to_error_ratio,
+)
+from .experiment import SectionV, section_v
 
 __version__ = "0.1.0"
