@@ -3,32 +3,110 @@
 Notebooks call :func:`record_claims` with the claims they check; the entries
 are merged by ``id`` into ``figures/claims.json`` (sorted by ``id``, so the
 file does not depend on the order the notebooks run in), and the
-"Reproduction report" page renders that file.
+"Reproduction report" page renders that file with :func:`claims_table`.
+
+An entry has exactly the fields :data:`FIELDS`:
+
+``id``
+    Stable identifier, e.g. ``"V.x_init"``; entries are merged by it.
+``paper_section``
+    Where the paper makes the claim (``"V"``, ``"IV-B"``, ...).
+``quantity``
+    What is compared, in words.
+``paper_value``, ``our_value``
+    Numbers, lists of numbers, strings, booleans or ``None`` (nothing
+    stated).  A paper value such as ``"< 0.002"`` is a bound the paper claims
+    our value satisfies.
+``tolerance``
+    Largest accepted ``|paper - ours|`` (entry by entry for lists), or ``None``.
+``status``
+    One of :data:`STATUSES`.
+``model``
+    One of :data:`MODELS`: the error model (eq. (8)), the robot in the loop,
+    pure kinematics, or ``None`` when no model is involved.
+``alpha``
+    The Corollary 1 / Theorem 2 parameter the value was computed with, or ``None``.
+``note``
+    Why the entry differs or is not stated, where the evidence is; required
+    unless the entry is ``reproduced``.
 """
 
 import json
 import math
+import os
+import re
+import tempfile
+from numbers import Integral, Real
 from pathlib import Path
 
-__all__ = ["FIELDS", "STATUSES", "check_claim", "load_claims", "record_claims"]
+__all__ = ["FIELDS", "STATUSES", "MODELS", "check_claim", "load_claims", "record_claims",
+           "claims_table", "status_counts", "format_value", "parse_bound"]
 
 FIELDS = ("id", "paper_section", "quantity", "paper_value", "our_value", "tolerance",
           "status", "model", "alpha", "note")
 STATUSES = ("reproduced", "differs", "not stated in the paper")
+MODELS = ("error", "robot", "kinematics", None)
 _SIGNIFICANT = 6
 
 
-def _round(value):
-    # Stored values keep 6 significant digits, the precision the book compares at.
-    if isinstance(value, float) and math.isfinite(value) and value != 0.0:
-        return float(f"{value:.{_SIGNIFICANT}g}")
+def _plain(value):
+    """NumPy scalars and arrays -> Python floats/ints/lists, floats to 6 significant digits."""
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        value = value.tolist()          # numpy scalar or array
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, Integral):
+        return int(value)
+    if isinstance(value, Real):
+        value = float(value)
+        if math.isfinite(value) and value != 0.0:
+            # Stored values keep 6 significant digits, the precision the book compares at.
+            return float(f"{value:.{_SIGNIFICANT}g}")
+        return value
     if isinstance(value, (list, tuple)):
-        return [_round(v) for v in value]
-    return value
+        return [_plain(v) for v in value]
+    raise ValueError(f"ledger values must be numbers, strings, lists or None, got {type(value).__name__}")
+
+
+def _is_number(x):
+    return isinstance(x, Real) and not isinstance(x, bool)
+
+
+_BOUND = re.compile(r"^\s*(<=|>=|<|>|≤|≥)\s*([-+0-9.eE]+)\s*$")
+
+
+def parse_bound(value):
+    """``("<", 0.002)`` for a paper value written as a bound such as ``"< 0.002"``, else ``None``.
+
+    The operators ``<``, ``<=``, ``>``, ``>=`` (and ``≤``, ``≥``) are understood.
+    """
+    if not isinstance(value, str):
+        return None
+    match = _BOUND.match(value)
+    if match is None:
+        return None
+    op = {"≤": "<=", "≥": ">="}.get(match.group(1), match.group(1))
+    return op, float(match.group(2))
+
+
+def _violation(bound, ours):
+    # How far ``ours`` lies outside the bound: 0 inside, inf when ours is not a number.
+    op, limit = bound
+    if not _is_number(ours):
+        return math.inf
+    excess = ours - limit if op in ("<", "<=") else limit - ours
+    if excess < 0 or (excess == 0 and op in ("<=", ">=")):
+        return 0.0
+    return max(excess, math.ulp(limit))  # touching a strict bound counts as outside
 
 
 def _distance(a, b):
-    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+    bound = parse_bound(a)
+    if bound is not None:
+        return _violation(bound, b)
+    if a == b:
+        return 0.0
+    if _is_number(a) and _is_number(b):
         return abs(a - b)
     if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
         return max((_distance(x, y) for x, y in zip(a, b)), default=0.0)
@@ -38,24 +116,39 @@ def _distance(a, b):
 def check_claim(claim):
     """Raise ``ValueError`` unless ``claim`` is a well-formed, honest ledger entry.
 
-    A ``reproduced`` entry must have numeric values within ``tolerance`` of each
-    other (lists compared entry by entry); every other status must carry a
-    non-empty ``note`` that says why.
+    A ``reproduced`` entry must have numeric values (or equal-length lists of
+    them) within ``tolerance`` of each other, entry by entry, or equal values
+    of any other kind; a paper value written as a bound (``"< 0.002"``, see
+    :func:`parse_bound`) is reproduced when our value satisfies it with the
+    slack ``tolerance``.  Every other status must carry a non-empty ``note``
+    that says why.
     """
+    if not isinstance(claim, dict):
+        raise ValueError(f"a claim must be a dict, got {type(claim).__name__}")
     missing = [f for f in FIELDS if f not in claim]
     extra = [f for f in claim if f not in FIELDS]
     if missing or extra:
         raise ValueError(f"claim {claim.get('id')!r}: missing fields {missing}, unknown fields {extra}")
+    for field in ("id", "paper_section", "quantity"):
+        if not isinstance(claim[field], str) or not claim[field].strip():
+            raise ValueError(f"claim {claim['id']!r}: {field} must be a non-empty string")
     if claim["status"] not in STATUSES:
         raise ValueError(f"claim {claim['id']!r}: status must be one of {STATUSES}, got {claim['status']!r}")
+    if claim["model"] not in MODELS:
+        raise ValueError(f"claim {claim['id']!r}: model must be one of {MODELS}, got {claim['model']!r}")
+    if claim["alpha"] is not None and not _is_number(claim["alpha"]):
+        raise ValueError(f"claim {claim['id']!r}: alpha must be a number or None, got {claim['alpha']!r}")
+    tol = claim["tolerance"]
+    if tol is not None and not (_is_number(tol) and tol >= 0):
+        raise ValueError(f"claim {claim['id']!r}: tolerance must be a number >= 0 or None, got {tol!r}")
     if claim["status"] == "reproduced":
-        if claim["tolerance"] is None:
+        if tol is None:
             raise ValueError(f"claim {claim['id']!r}: a reproduced claim needs a tolerance")
         gap = _distance(claim["paper_value"], claim["our_value"])
-        if not gap <= claim["tolerance"]:
+        if not gap <= tol:
             raise ValueError(
                 f"claim {claim['id']!r}: marked reproduced but |paper - ours| = {gap:.3g} "
-                f"exceeds the tolerance {claim['tolerance']}"
+                f"exceeds the tolerance {tol}"
             )
     elif not str(claim["note"] or "").strip():
         raise ValueError(f"claim {claim['id']!r}: status {claim['status']!r} needs a note saying why")
@@ -77,25 +170,107 @@ def load_claims(path=None):
 def record_claims(claims, path=None):
     """Check ``claims`` and merge them by ``id`` into the ledger file.
 
+    The file is rewritten atomically (a temporary file renamed over it), sorted
+    by ``id``, so re-running a notebook that finds the same numbers leaves it
+    byte for byte unchanged.
+
     Parameters
     ----------
     claims : list of dict
-        Entries with exactly the fields :data:`FIELDS`.
+        Entries with exactly the fields :data:`FIELDS`.  NumPy scalars and
+        arrays are accepted and stored as Python numbers and lists, floats
+        rounded to 6 significant digits.
     path : path-like, optional
         Default ``figures/claims.json``.
 
     Returns
     -------
     list of dict
-        The entries written (rounded to 6 significant digits), in the order given.
+        The entries written, in the order given.
+
+    Raises
+    ------
+    ValueError
+        If an entry is malformed (see :func:`check_claim`) or two entries share an ``id``.
     """
     path = Path(path) if path is not None else _default_path()
     written = []
     for claim in claims:
-        entry = {f: _round(claim.get(f)) for f in FIELDS} if set(claim) <= set(FIELDS) else claim
+        if not isinstance(claim, dict):
+            raise ValueError(f"a claim must be a dict, got {type(claim).__name__}")
+        entry = {f: _plain(v) for f, v in claim.items()}
         check_claim(entry)
-        written.append(entry)
+        written.append({f: entry[f] for f in FIELDS})
+    ids = [c["id"] for c in written]
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"duplicate claim ids: {sorted({i for i in ids if ids.count(i) > 1})}")
     merged = {c["id"]: c for c in load_claims(path)}
     merged.update({c["id"]: c for c in written})
-    path.write_text(json.dumps([merged[k] for k in sorted(merged)], indent=1) + "\n")
+    text = json.dumps([merged[k] for k in sorted(merged)], indent=1) + "\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".claims-", suffix=".json")
+    with os.fdopen(fd, "w") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
     return written
+
+
+def format_value(value, digits=4):
+    """Short text for a ledger value: numbers to ``digits`` significant digits, lists in brackets."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool) or isinstance(value, str):
+        return str(value)
+    if _is_number(value):
+        return f"{value:.{digits}g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(format_value(v, digits) for v in value) + "]"
+    return str(value)
+
+
+def status_counts(claims):
+    """``{status: count}`` for every status of :data:`STATUSES` (zeros included)."""
+    return {s: sum(c["status"] == s for c in claims) for s in STATUSES}
+
+
+def _section_key(section):
+    # Roman numeral first ("II" < "IV-B" < "V"), then the rest of the label.
+    numerals = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}
+    head, _, tail = section.partition("-")
+    return (numerals.get(head, 99), head, tail)
+
+
+def _cell(text):
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def claims_table(claims):
+    """The ledger as Markdown: one table per paper section, then counts per status.
+
+    Columns: id, quantity, status, paper value, ours, tolerance, model, alpha,
+    note.  Sections are in the paper's order, entries by ``id`` within one.
+
+    Parameters
+    ----------
+    claims : list of dict
+
+    Returns
+    -------
+    str
+    """
+    lines = []
+    sections = sorted({c["paper_section"] for c in claims}, key=_section_key)
+    for section in sections:
+        rows = sorted((c for c in claims if c["paper_section"] == section), key=lambda c: c["id"])
+        lines += [f"**Section {section}**", "",
+                  "| id | quantity | status | paper | ours | tolerance | model | alpha | note |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for c in rows:
+            cells = [c["id"], c["quantity"], c["status"], format_value(c["paper_value"]),
+                     format_value(c["our_value"]), format_value(c["tolerance"], 2),
+                     format_value(c["model"]), format_value(c["alpha"]), c["note"] or ""]
+            lines.append("| " + " | ".join(_cell(x) for x in cells) + " |")
+        lines.append("")
+    counts = status_counts(claims)
+    lines.append(f"**{len(claims)} entries:** " + ", ".join(f"{n} {s}" for s, n in counts.items()) + ".")
+    return "\n".join(lines) + "\n"
