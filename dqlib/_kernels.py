@@ -1,13 +1,18 @@
-"""Compiled inner loops of the serial-chain kinematics (numba).
+"""Compiled inner loops of the dual-quaternion product and the serial-chain kinematics (numba).
 
-These are the only compiled functions in :mod:`dqlib`.  They take plain float
-arrays that :mod:`dqlib.kinematics` has already validated and loop over a
-batch of joint configurations with the product written out term by term,
-which is what makes a single ``fkm`` + ``pose_jacobian`` call cost a few
-microseconds instead of the ~150 us of the equivalent NumPy expression.
-The NumPy functions of :mod:`dqlib.algebra` are the reference they are tested
-against.
+These are the only compiled functions in :mod:`dqlib`.  They take C-contiguous
+``float64`` arrays whose shapes :mod:`dqlib.algebra` and :mod:`dqlib.kinematics`
+have already checked, write into output arrays allocated by the caller (cheaper
+than returning new arrays from numba), and return ``True`` when every input
+entry was finite.  Checking finiteness here, while the inputs are read anyway,
+is what keeps a single ``fkm`` + ``pose_jacobian`` call at a few microseconds:
+a NumPy ``isfinite(...).all()`` on a 6-vector alone costs ~3 us.
+
+The NumPy functions of :mod:`dqlib.algebra` are the reference these kernels
+are tested against.
 """
+
+import math
 
 import numpy as np
 from numba import njit
@@ -33,49 +38,112 @@ def _dq_mul(a, b, out):
 
 
 @njit(cache=True)
-def serial_chain(q, theta, d, prismatic, left, right, axes, base, effector, x_out, jac_out, with_jacobian):
-    """Forward kinematics (and Jacobian) of a DH chain for a batch ``q`` of shape (B, n).
+def dq_mul_one(a, b, out):
+    """``out = a b`` for two ``(8,)`` arrays; ``False`` if an input entry is not finite."""
+    finite = True
+    for k in range(8):
+        if not (math.isfinite(a[k]) and math.isfinite(b[k])):
+            finite = False
+    _dq_mul(a, b, out)
+    return finite
 
-    Link ``i`` is ``left_i rotz(theta_i) transz(d_i) right_i`` (standard DH has
-    ``left = 1``, modified DH ``right = 1``); joint ``i`` acts about ``axes_i``
-    in the frame ``z_i = base x_1 ... x_{i-1} left_i``.  Column ``i`` of the
-    Jacobian is ``0.5 z_i axes_i z_i* x``.
-    """
-    n_batch, n = q.shape
-    pose = np.empty(8)
-    tmp = np.empty(8)
-    screw = np.zeros(8)
-    frames = np.empty((n, 8))
-    conj_frame = np.empty(8)
-    for b in range(n_batch):
-        pose[:] = base
+
+@njit(cache=True)
+def dq_mul_many(a, b, out):
+    """``out[i] = a[i] b[i]`` for ``(B, 8)`` arrays; ``False`` if an input entry is not finite."""
+    finite = True
+    for i in range(a.shape[0]):
+        for k in range(8):
+            if not (math.isfinite(a[i, k]) and math.isfinite(b[i, k])):
+                finite = False
+        _dq_mul(a[i], b[i], out[i])
+    return finite
+
+
+@njit(cache=True, inline="always")
+def _zmul(p0, p1, p2, p3, c, s):
+    # p (c + s k): the Hamilton product with a quaternion about z, written out.
+    return p0 * c - p3 * s, p1 * c + p2 * s, p2 * c - p1 * s, p3 * c + p0 * s
+
+
+@njit(cache=True, inline="always")
+def _mul_z_screw(a, c, s, dd, out):
+    # a rotz(th) transz(dd) with c = cos(th/2), s = sin(th/2): the screw is
+    # (c + s k) + eps (dd/2)(-s + c k), so half of the general product's terms vanish.
+    e, f = -0.5 * dd * s, 0.5 * dd * c
+    w, x, y, z = _zmul(a[0], a[1], a[2], a[3], c, s)
+    w1, x1, y1, z1 = _zmul(a[0], a[1], a[2], a[3], e, f)
+    w2, x2, y2, z2 = _zmul(a[4], a[5], a[6], a[7], c, s)
+    out[0], out[1], out[2], out[3] = w, x, y, z
+    out[4], out[5], out[6], out[7] = w1 + w2, x1 + x2, y1 + y2, z1 + z2
+
+
+@njit(cache=True, inline="always")
+def _chain(q, dh, model, modified, frames, tmp, x_out, jac_out, with_jacobian):
+    # One configuration q (n,).  dh[i] = (theta_i, d_i, prismatic_i); model[i] =
+    # (left_i, right_i, axis_i) for i < n and model[n] = (base, effector, unused).
+    # Link i is left_i rotz(theta_i) transz(d_i) right_i, where modified DH has
+    # right = 1 and standard DH left = 1 (so that product is skipped); joint i
+    # acts about axis_i in the frame z_i = base x_1 ... x_{i-1} left_i, and
+    # column i of the Jacobian is 0.5 z_i axis_i z_i* x (DQ Robotics'
+    # pose_jacobian, written as an adjoint).
+    n = q.shape[0]
+    finite = True
+    pose = tmp[0]
+    work = tmp[1]
+    pose[:] = model[n, 0]
+    for i in range(n):
+        qi = q[i]
+        if not math.isfinite(qi):
+            finite = False
+        th = dh[i, 0]
+        dd = dh[i, 1]
+        if dh[i, 2] != 0.0:
+            dd += qi
+        else:
+            th += qi
+        c = math.cos(0.5 * th)
+        s = math.sin(0.5 * th)
+        if modified:
+            _dq_mul(pose, model[i, 0], frames[i])
+            _mul_z_screw(frames[i], c, s, dd, pose)
+        else:
+            frames[i, :] = pose
+            _mul_z_screw(pose, c, s, dd, work)
+            _dq_mul(work, model[i, 1], pose)
+    _dq_mul(pose, model[n, 1], x_out)
+    if with_jacobian:
+        zc = tmp[2]
         for i in range(n):
-            th = theta[i]
-            dd = d[i]
-            if prismatic[i]:
-                dd += q[b, i]
-            else:
-                th += q[b, i]
-            c = np.cos(0.5 * th)
-            s = np.sin(0.5 * th)
-            screw[0] = c
-            screw[3] = s
-            screw[4] = -0.5 * dd * s
-            screw[7] = 0.5 * dd * c
-            _dq_mul(pose, left[i], frames[i])
-            _dq_mul(frames[i], screw, tmp)
-            _dq_mul(tmp, right[i], pose)
-        _dq_mul(pose, effector, tmp)
-        x_out[b, :] = tmp
-        if with_jacobian:
-            for i in range(n):
-                conj_frame[0] = frames[i, 0]
-                conj_frame[4] = frames[i, 4]
-                for k in (1, 2, 3, 5, 6, 7):
-                    conj_frame[k] = -frames[i, k]
-                _dq_mul(frames[i], axes[i], pose)       # z_i w_i
-                _dq_mul(conj_frame, x_out[b], screw)  # z_i* x
-                _dq_mul(pose, screw, tmp)
-                for k in range(8):
-                    jac_out[b, k, i] = 0.5 * tmp[k]
-            screw[:] = 0.0
+            frame = frames[i]
+            for k in range(8):
+                zc[k] = -frame[k]
+            zc[0] = frame[0]
+            zc[4] = frame[4]
+            _dq_mul(frame, model[i, 2], pose)   # z_i w_i
+            _dq_mul(zc, x_out, work)            # z_i* x
+            _dq_mul(pose, work, zc)
+            for k in range(8):
+                jac_out[k, i] = 0.5 * zc[k]
+    return finite
+
+
+@njit(cache=True)
+def chain_one(q, dh, model, modified, x_out, jac_out, with_jacobian):
+    """Pose ``x_out`` (8,) and, if asked, Jacobian ``jac_out`` (8, n) at one ``q`` (n,)."""
+    frames = np.empty((q.shape[0], 8))
+    tmp = np.empty((3, 8))
+    return _chain(q, dh, model, modified, frames, tmp, x_out, jac_out, with_jacobian)
+
+
+@njit(cache=True)
+def chain_many(q, dh, model, modified, x_out, jac_out, with_jacobian):
+    """Poses ``x_out`` (B, 8) and, if asked, Jacobians ``jac_out`` (B, 8, n) at ``q`` (B, n)."""
+    frames = np.empty((q.shape[1], 8))
+    tmp = np.empty((3, 8))
+    finite = True
+    for b in range(q.shape[0]):
+        jac = jac_out[b] if with_jacobian else jac_out[0]
+        if not _chain(q[b], dh, model, modified, frames, tmp, x_out[b], jac, with_jacobian):
+            finite = False
+    return finite

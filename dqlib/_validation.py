@@ -6,6 +6,8 @@ who passes a wrong shape, a non-finite value or a non-unit pose gets a
 ``IndexError`` from deep inside a computation.
 """
 
+import math
+
 import numpy as np
 
 #: Tolerance for "unit" dual quaternions: ``2**20`` machine epsilons
@@ -16,7 +18,7 @@ import numpy as np
 UNIT_TOLERANCE = 2.0**20 * np.finfo(float).eps
 
 
-def as_array(x, name, last_dim=None, ndim_min=1):
+def as_array(x, name, last_dim=None, ndim_min=1, check_finite=True):
     """Return ``x`` as a float array, checking its trailing dimension and finiteness.
 
     Parameters
@@ -29,18 +31,23 @@ def as_array(x, name, last_dim=None, ndim_min=1):
         Required size of the last axis.
     ndim_min : int, optional
         Minimum number of dimensions.
+    check_finite : bool, optional
+        Whether to reject NaN and infinite entries here (callers that check
+        finiteness in a compiled kernel pass ``False``).
 
     Returns
     -------
     numpy.ndarray
-        ``x`` converted to ``float64``.
+        ``x`` converted to ``float64`` (not copied if it already is).
 
     Raises
     ------
     ValueError
-        If ``x`` is not numeric, has the wrong trailing dimension, or holds
-        NaN or infinite entries.
+        If ``x`` is not real-valued numeric, has too few dimensions or the wrong
+        trailing dimension, or holds NaN or infinite entries.
     """
+    if np.iscomplexobj(x):
+        raise ValueError(f"{name} must be real-valued, got a complex array")
     try:
         arr = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -51,9 +58,23 @@ def as_array(x, name, last_dim=None, ndim_min=1):
         raise ValueError(
             f"{name} must have shape (..., {last_dim}), got shape {arr.shape}"
         )
-    if not np.all(np.isfinite(arr)):
+    if check_finite and not all_finite(arr):
         raise ValueError(f"{name} contains non-finite values (NaN or inf)")
     return arr
+
+
+def all_finite(arr):
+    """Whether every entry of the float array ``arr`` is finite.
+
+    For a 1-D array the sum of squares is tested first (one BLAS call, ~1 us
+    instead of ~3 us for ``isfinite(...).all()`` on a short vector): a NaN or
+    an infinity makes it non-finite, so a finite sum proves every entry finite;
+    only a non-finite sum (which a huge finite entry can also cause, by
+    overflow) falls through to the entry-wise test.
+    """
+    if arr.ndim == 1 and math.isfinite(arr.dot(arr)):
+        return True
+    return bool(np.isfinite(arr).all())
 
 
 def as_dual_quaternion(x, name="x"):

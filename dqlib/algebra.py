@@ -17,6 +17,7 @@ package calls in inner loops.
 
 import numpy as np
 
+from ._kernels import dq_mul_many, dq_mul_one
 from ._validation import (
     UNIT_TOLERANCE,
     as_array,
@@ -86,6 +87,8 @@ _T_PLUS8 = _block8(_hamiplus4_basis()).reshape(8, 64)
 _T_MINUS8 = _block8(_haminus4_basis()).reshape(8, 64)
 _C8_DIAG = np.array([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
 _C4_DIAG = _C8_DIAG[:4]
+_SHAPE8 = (8,)
+_FLOAT = np.dtype(np.float64)
 
 
 # --- unchecked kernels (internal) -------------------------------------------
@@ -192,15 +195,25 @@ def mul(a, b):
     >>> dqlib.mul(i, j)[:4]          # i j = k
     array([0., 0., 0., 1.])
     """
+    if (type(a) is np.ndarray and type(b) is np.ndarray and a.shape == _SHAPE8 and b.shape == _SHAPE8
+            and a.dtype == _FLOAT and b.dtype == _FLOAT and a.flags.c_contiguous and b.flags.c_contiguous):
+        # Fast path for one product: the compiled kernel also checks finiteness.
+        out = np.empty(8)
+        if dq_mul_one(a, b, out):
+            return out
     a = as_dual_quaternion(a, "a")
     b = as_dual_quaternion(b, "b")
     try:
-        np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
+        shape = np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
     except ValueError as exc:
         raise ValueError(
             f"leading shapes of a {a.shape} and b {b.shape} do not broadcast"
         ) from exc
-    return _mul(a, b)
+    a = np.ascontiguousarray(np.broadcast_to(a, shape + (8,))).reshape(-1, 8)
+    b = np.ascontiguousarray(np.broadcast_to(b, shape + (8,))).reshape(-1, 8)
+    out = np.empty(a.shape)
+    dq_mul_many(a, b, out)
+    return out.reshape(shape + (8,))
 
 
 def norm(x):
@@ -392,8 +405,15 @@ def quaternion_from_axis_angle(axis, angle):
     length = np.linalg.norm(axis, axis=-1, keepdims=True)
     if np.any(length == 0.0):
         raise ValueError("axis must be non-zero")
-    half = 0.5 * angle[..., None]
-    return np.concatenate([np.cos(half), np.sin(half) * axis / length], axis=-1)
+    try:
+        shape = np.broadcast_shapes(axis.shape[:-1], angle.shape)
+    except ValueError as exc:
+        raise ValueError(
+            f"leading shapes of axis {axis.shape} and angle {angle.shape} do not broadcast"
+        ) from exc
+    half = np.broadcast_to(0.5 * angle[..., None], shape + (1,))
+    vector = np.broadcast_to(np.sin(half) * axis / length, shape + (3,))
+    return np.concatenate([np.cos(half), vector], axis=-1)
 
 
 def from_rotation_translation(r, p):
@@ -417,12 +437,18 @@ def from_rotation_translation(r, p):
     """
     r = as_quaternion(r, "r")
     p = as_array(p, "p", last_dim=3)
-    worst = float(np.max(np.abs(np.sum(r * r, axis=-1) - 1.0)))
+    worst = float(np.max(np.abs(np.sum(r * r, axis=-1) - 1.0), initial=0.0))
     if worst > UNIT_TOLERANCE:
         raise ValueError(
             f"r must be a unit quaternion: | |r|^2 - 1 | = {worst:.3e} exceeds "
             f"the tolerance {UNIT_TOLERANCE:.3e}"
         )
+    try:
+        np.broadcast_shapes(r.shape[:-1], p.shape[:-1])
+    except ValueError as exc:
+        raise ValueError(
+            f"leading shapes of r {r.shape} and p {p.shape} do not broadcast"
+        ) from exc
     return _from_rotation_translation(r, p)
 
 

@@ -11,7 +11,7 @@ eq. (2), ``vec(dx_m/dt) = J dtheta/dt``, in closed form.
 import numpy as np
 
 from . import algebra
-from ._kernels import serial_chain
+from ._kernels import chain_many, chain_one
 from ._validation import as_array, as_unit_dual_quaternion
 
 __all__ = ["REVOLUTE", "PRISMATIC", "dh2dq", "SerialManipulator"]
@@ -22,6 +22,7 @@ PRISMATIC = 1
 _IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
 _K = np.array([0.0, 0, 0, 1, 0, 0, 0, 0])          # rotation axis z (revolute)
 _EPS_K = np.array([0.0, 0, 0, 0, 0, 0, 0, 1])      # eps k: translation along z (prismatic)
+_FLOAT = np.dtype(np.float64)
 
 
 def _rotx(angle):
@@ -47,6 +48,15 @@ def _z_screw(theta, d):
     out[..., 4] = -0.5 * d * s
     out[..., 7] = 0.5 * d * c
     return out
+
+
+def _frame(x, name):
+    if x is None:
+        return _IDENTITY.copy()
+    x = as_unit_dual_quaternion(x, name)
+    if x.shape != (8,):
+        raise ValueError(f"{name} must be one unit dual quaternion of shape (8,), got shape {x.shape}")
+    return x.copy()
 
 
 def dh2dq(theta, d, a, alpha, convention="standard"):
@@ -121,41 +131,58 @@ class SerialManipulator:
         self.convention = convention
         self.theta, self.d, self.a, self.alpha = (row.copy() for row in table[:4])
         self.joint_types = types.astype(int)
-        self.base = _IDENTITY.copy() if base is None else as_unit_dual_quaternion(base, "base").copy()
-        self.effector = (_IDENTITY.copy() if effector is None
-                         else as_unit_dual_quaternion(effector, "effector").copy())
+        self.base = _frame(base, "base")
+        self.effector = _frame(effector, "effector")
         self._prismatic = self.joint_types == PRISMATIC
         # Link i = left_i * z screw_i * right_i; one of the two constant sides is the identity.
         identity = np.tile(_IDENTITY, (self.dof, 1))
         if convention == "standard":
-            self._left = identity
-            self._right = algebra._mul(_transx(self.a), _rotx(self.alpha))
+            left, right = identity, algebra._mul(_transx(self.a), _rotx(self.alpha))
         else:
-            self._left = algebra._mul(_rotx(self.alpha), _transx(self.a))
-            self._right = identity
-        self._axes = np.where(self._prismatic[:, None], _EPS_K, _K)
+            left, right = algebra._mul(_rotx(self.alpha), _transx(self.a)), identity
+        axes = np.where(self._prismatic[:, None], _EPS_K, _K)
+        # Packed for the compiled kernel (see dqlib._kernels._chain).
+        self._dh = np.ascontiguousarray(np.stack([self.theta, self.d, self._prismatic.astype(float)], axis=1))
+        self._model = np.zeros((self.dof + 1, 3, 8))
+        self._model[:-1, 0], self._model[:-1, 1], self._model[:-1, 2] = left, right, axes
+        self._model[-1, 0], self._model[-1, 1] = self.base, self.effector
+        self._modified = convention == "modified"
+        self._no_jacobian = np.empty((1, 8, self.dof))   # never written: placeholder for fkm
 
     @property
     def dof(self):
         """Number of joints ``n``."""
         return self.theta.size
 
-    def _check_q(self, q):
-        q = as_array(q, "q")
-        if q.shape[-1] != self.dof:
-            raise ValueError(f"q must have shape (..., {self.dof}) for {self.name}, got {q.shape}")
-        return q
-
     def _evaluate(self, q, with_jacobian):
-        q = self._check_q(q)
-        batch = q.shape[:-1]
-        flat = np.ascontiguousarray(q.reshape(-1, self.dof))
-        x = np.empty((flat.shape[0], 8))
-        jac = np.empty((flat.shape[0], 8, self.dof) if with_jacobian else (0, 8, self.dof))
-        serial_chain(flat, self.theta, self.d, self._prismatic, self._left, self._right,
-                     self._axes, self.base, self.effector, x, jac, with_jacobian)
-        x = x.reshape(batch + (8,))
-        return (x, jac.reshape(batch + (8, self.dof))) if with_jacobian else x
+        n = self.theta.shape[0]
+        if (type(q) is np.ndarray and q.dtype == _FLOAT and q.ndim == 1 and q.shape[0] == n
+                and q.flags.c_contiguous):
+            # Fast path for one configuration: the kernel checks finiteness.
+            x = np.empty(8)
+            jac = np.empty((8, n)) if with_jacobian else self._no_jacobian[0]
+            finite = chain_one(q, self._dh, self._model, self._modified, x, jac, with_jacobian)
+        else:
+            q = as_array(q, "q", check_finite=False)
+            if q.shape[-1] != n:
+                raise ValueError(f"q must have shape (..., {n}) for {self.name}, got shape {q.shape}")
+            if q.ndim == 1:
+                q = np.ascontiguousarray(q)
+                x = np.empty(8)
+                jac = np.empty((8, n)) if with_jacobian else self._no_jacobian[0]
+                finite = chain_one(q, self._dh, self._model, self._modified, x, jac, with_jacobian)
+            else:
+                batch = q.shape[:-1]
+                flat = np.ascontiguousarray(q.reshape(-1, n))
+                x = np.empty((flat.shape[0], 8))
+                jac = np.empty((flat.shape[0], 8, n)) if with_jacobian else self._no_jacobian
+                finite = chain_many(flat, self._dh, self._model, self._modified, x, jac, with_jacobian)
+                x = x.reshape(batch + (8,))
+                if with_jacobian:
+                    jac = jac.reshape(batch + (8, n))
+        if not finite:
+            raise ValueError("q contains non-finite values (NaN or inf)")
+        return (x, jac) if with_jacobian else x
 
     def fkm(self, q):
         """End-effector pose ``x_m = base x_1^0 ... x_n^{n-1} effector`` (Section III).
