@@ -1,18 +1,26 @@
-"""Figure styles and deterministic figure files for the book.
+"""Figure styles, the figures of Section V, and deterministic figure files.
 
 The only module of :mod:`dqlib` that imports matplotlib; ``import dqlib`` does
 not load it.  Every figure of the book is written by :func:`save_figure` to
 ``figures/NAME.png`` (for the book) and ``figures/NAME.pdf`` (for papers), with
 the same name every run and no timestamps inside, so a re-run that changes
 nothing leaves ``git status`` clean.
+
+The figure builders take plain arrays (times, poses, norms), not simulation
+objects, so any run can be drawn.  The gains of Section V are in the
+thousands and the transient lasts milliseconds while the run lasts seconds:
+``time_scale="log"`` draws the time axis logarithmically from the first
+positive sample, which shows both at once.
 """
 
 import os
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
-__all__ = ["STYLES", "figures_dir", "save_figure"]
+__all__ = ["STYLES", "COMPONENT_LABELS", "figures_dir", "save_figure", "plot_components",
+           "plot_position", "plot_error_norm", "plot_effort", "set_time_axis"]
 
 #: Line styles of the paper's captions (Figs. 1, 2 and 4).
 STYLES = {
@@ -24,6 +32,10 @@ STYLES = {
     "corollary1": {"color": "black", "linestyle": "-", "linewidth": 1.2},         # Fig. 4
     "baseline": {"color": "lightgreen", "linestyle": "-", "linewidth": 1.5},      # Fig. 4, "light green"
 }
+
+#: Names of the eight entries of ``vec x = [P(x) w, x, y, z, D(x) w, x, y, z]``.
+COMPONENT_LABELS = ("$\\mathcal{P}_w$", "$\\mathcal{P}_x$", "$\\mathcal{P}_y$", "$\\mathcal{P}_z$",
+                    "$\\mathcal{D}_w$", "$\\mathcal{D}_x$", "$\\mathcal{D}_y$", "$\\mathcal{D}_z$")
 
 
 def figures_dir():
@@ -47,7 +59,9 @@ def figures_dir():
                 "no _config.yml above the working directory; set DQLIB_FIGURES to choose "
                 "where figures go"
             )
-        path = roots[0] / "figures"
+        # The book's root is the directory above book/ when _config.yml sits in book/.
+        root = roots[0].parent if roots[0].name == "book" else roots[0]
+        path = root / "figures"
     path.mkdir(parents=True, exist_ok=True)
     return path
 
@@ -55,7 +69,8 @@ def figures_dir():
 def save_figure(fig, name):
     """Write ``fig`` to ``figures/NAME.png`` (150 dpi) and ``figures/NAME.pdf``.
 
-    Metadata that would change between runs (creation dates) is left out.
+    Metadata that would change between runs (creation dates) is left out, so
+    the same figure gives the same bytes.
 
     Parameters
     ----------
@@ -67,11 +82,230 @@ def save_figure(fig, name):
     -------
     pathlib.Path
         The PNG path.
+
+    Raises
+    ------
+    ValueError
+        On an empty name or one with other characters.
     """
-    if not name or not all(c.isalnum() or c in "-_" for c in name):
+    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
         raise ValueError(f"figure name must be letters, digits, '-' or '_', got {name!r}")
     out = figures_dir()
     png = out / f"{name}.png"
     fig.savefig(png, dpi=150, metadata={"Software": f"matplotlib {matplotlib.__version__}"})
     fig.savefig(out / f"{name}.pdf", metadata={"CreationDate": None, "ModDate": None})
     return png
+
+
+def _as_1d(values, name):
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 1 or values.size < 2 or not np.all(np.isfinite(values)):
+        raise ValueError(f"{name} must be a finite 1-d array with at least 2 samples, got shape "
+                         f"{values.shape}")
+    return values
+
+
+def _check_time(t):
+    t = _as_1d(t, "t")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("t must be strictly increasing")
+    return t
+
+
+def _check_series(values, t, name, width=None):
+    values = np.asarray(values, dtype=float)
+    if values.ndim == 1:
+        values = values[:, None]
+    if values.shape[0] != t.size or (width is not None and values.shape[1] != width):
+        want = f"({t.size}, {width})" if width is not None else f"({t.size},) or ({t.size}, m)"
+        raise ValueError(f"{name} must have shape {want}, got {values.shape}")
+    return values
+
+
+def set_time_axis(ax, t, time_scale):
+    """Linear axis over ``[t0, t_end]`` or log axis from the first positive sample.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    t : numpy.ndarray
+    time_scale : {"linear", "log"}
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        The samples to draw (``t > 0`` on a log axis).
+    """
+    if time_scale == "linear":
+        ax.set_xlim(t[0], t[-1])
+        return np.ones(t.size, dtype=bool)
+    if time_scale == "log":
+        keep = t > 0
+        if keep.sum() < 2:
+            raise ValueError("a log time axis needs at least two positive samples")
+        ax.set_xscale("log")
+        ax.set_xlim(t[keep][0], t[-1])
+        return keep
+    raise ValueError(f"time_scale must be 'linear' or 'log', got {time_scale!r}")
+
+
+def _new_figure(nrows, ncols, figsize, sharex=False, **margins):
+    from matplotlib.figure import Figure  # no pyplot: no global state, no GUI backend
+    # Fixed margins rather than a layout engine: constrained layout measures every tick
+    # label of every axis and costs more than the drawing itself.
+    fig = Figure(figsize=figsize)
+    adjust = dict(left=0.1, right=0.9, bottom=0.12, top=0.84, wspace=0.45, hspace=0.15)
+    adjust.update(margins)
+    fig.subplots_adjust(**adjust)
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=sharex)
+    return fig, axes
+
+
+def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABELS):
+    """Fig. 1: the eight entries of ``vec x_m(t)`` with ``vec x_d`` and the disturbance.
+
+    Measured black solid, desired red dash-dotted, disturbance green dashed
+    (the caption's styles).  The disturbance is drawn on a twin axis on the
+    right of each panel, in its own units, because its amplitude (1.1 in
+    Section V) is not on the scale of a unit dual quaternion's entries.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+    x : array_like, shape (T, 8)
+        ``vec x_m(t)``.
+    x_d : array_like, shape (8,)
+    omega : array_like, shape (T,) or (T, m)
+    time_scale : {"log", "linear"}
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = _check_time(t)
+    x = _check_series(x, t, "x", 8)
+    x_d = np.asarray(x_d, dtype=float)
+    if x_d.shape != (8,):
+        raise ValueError(f"x_d must have shape (8,), got {x_d.shape}")
+    omega = _check_series(omega, t, "omega")
+    fig, axes = _new_figure(4, 2, (8.0, 8.0), sharex=True, bottom=0.07, top=0.92)
+    for i, ax in enumerate(axes.T.ravel()):   # primary part in the left column, dual part right
+        keep = set_time_axis(ax, t, time_scale)
+        ax.label_outer(remove_inner_ticks=True)
+        ax.plot(t[keep], x[keep, i], **STYLES["measured"], label="measured $x_m$")
+        ax.axhline(x_d[i], **STYLES["desired"], label="desired $x_d$")
+        ax.set_ylabel(labels[i])
+        twin = ax.twinx()
+        twin.plot(t[keep], omega[keep], **STYLES["disturbance"], label="disturbance $\\omega$ (right axis)")
+        twin.tick_params(axis="y", colors="green", labelsize="small", labelright=i >= 4)
+        if i in (3, 7):
+            ax.set_xlabel("time t [s]" + (" (log scale)" if time_scale == "log" else ""))
+    handles = axes[0, 0].get_legend_handles_labels()
+    twin_handles = fig.axes[-1].get_legend_handles_labels()
+    fig.legend(handles[0] + twin_handles[0], handles[1] + twin_handles[1], loc="upper center",
+               ncols=3, fontsize="small")
+    return fig
+
+
+def plot_position(t, p, p_d, *, time_scale="log"):
+    """Fig. 2: the Cartesian position ``p_m(t)``, reference black dashed, measured green solid.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+    p : array_like, shape (T, 3)
+        ``translation(x_m(t))`` in metres.
+    p_d : array_like, shape (3,)
+    time_scale : {"log", "linear"}
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = _check_time(t)
+    p = _check_series(p, t, "p", 3)
+    p_d = np.asarray(p_d, dtype=float)
+    if p_d.shape != (3,):
+        raise ValueError(f"p_d must have shape (3,), got {p_d.shape}")
+    fig, axes = _new_figure(3, 1, (6.0, 5.5), sharex=True, left=0.14, right=0.95, bottom=0.1, top=0.95)
+    for i, (ax, name) in enumerate(zip(axes[:, 0], "xyz")):
+        keep = set_time_axis(ax, t, time_scale)
+        ax.axhline(p_d[i], **STYLES["position_reference"], label="reference")
+        ax.plot(t[keep], p[keep, i], **STYLES["position_measured"], label="measured")
+        ax.set_ylabel(f"${name}$ [m]")
+    axes[-1, 0].set_xlabel("time t [s]" + (" (log scale)" if time_scale == "log" else ""))
+    axes[0, 0].legend(loc="best", fontsize="small")
+    return fig
+
+
+def plot_error_norm(t, e_norm, omega, *, time_scales=("linear", "log")):
+    """Fig. 3: ``||vec e(t)||_2`` with the disturbance, one panel per time scale.
+
+    The error norm is black on a logarithmic value axis (it falls by orders
+    of magnitude, then oscillates with the disturbance); ``omega(t)`` is
+    green dashed on a linear twin axis on the right.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+    e_norm : array_like, shape (T,)
+    omega : array_like, shape (T,) or (T, m)
+    time_scales : sequence of {"linear", "log"}
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = _check_time(t)
+    e_norm = _check_series(e_norm, t, "e_norm", 1)[:, 0]
+    omega = _check_series(omega, t, "omega")
+    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.4))
+    for ax, scale in zip(axes[0], time_scales):
+        keep = set_time_axis(ax, t, scale)
+        ax.plot(t[keep], e_norm[keep], **STYLES["measured"], label="$\\|\\mathrm{vec}\\,e(t)\\|_2$")
+        ax.set_yscale("log")
+        ax.set_xlabel("time t [s]" + (" (log scale)" if scale == "log" else ""))
+        twin = ax.twinx()
+        twin.plot(t[keep], omega[keep], **STYLES["disturbance"], label="$\\omega(t)$ (right axis)")
+        twin.tick_params(axis="y", colors="green", labelsize="small")
+    axes[0, 0].set_ylabel("error norm")
+    h1, l1 = axes[0, 0].get_legend_handles_labels()
+    h2, l2 = fig.axes[-1].get_legend_handles_labels()
+    fig.legend(h1 + h2, l1 + l2, loc="upper center", ncols=2, fontsize="small")
+    return fig
+
+
+def plot_effort(t, efforts, *, styles=("corollary1", "baseline"), time_scales=("linear", "log")):
+    """Fig. 4: control effort ``||theta_dot(t)||_2`` of several controllers.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+    efforts : dict
+        ``{label: array (T,)}``, drawn in order with the styles named in ``styles``
+        (Corollary 1 black, the baseline light green, as in the paper).
+    styles : sequence of str
+        Keys of :data:`STYLES`, one per entry of ``efforts``.
+    time_scales : sequence of {"linear", "log"}
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    t = _check_time(t)
+    if len(efforts) != len(styles):
+        raise ValueError(f"need one style per effort curve, got {len(efforts)} curves and "
+                         f"{len(styles)} styles")
+    curves = {label: _check_series(v, t, f"efforts[{label!r}]", 1)[:, 0] for label, v in efforts.items()}
+    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.4))
+    for ax, scale in zip(axes[0], time_scales):
+        keep = set_time_axis(ax, t, scale)
+        # Light green first, underneath, so the black curve stays visible where they overlap.
+        for (label, curve), style in reversed(list(zip(curves.items(), styles))):
+            ax.plot(t[keep], curve[keep], **STYLES[style], label=label)
+        ax.set_xlabel("time t [s]" + (" (log scale)" if scale == "log" else ""))
+        ax.set_yscale("log")
+    axes[0, 0].set_ylabel("$\\|\\dot\\theta(t)\\|_2$ [rad/s]")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles[::-1], labels[::-1], loc="upper center", ncols=len(curves), fontsize="small")
+    return fig

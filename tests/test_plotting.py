@@ -1,0 +1,118 @@
+"""Figure helpers: deterministic files, the paper's styles, input checks."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+matplotlib = pytest.importorskip("matplotlib")
+matplotlib.use("Agg")
+
+from dqlib import plotting  # noqa: E402
+
+
+@pytest.fixture
+def out(tmp_path, monkeypatch):
+    monkeypatch.setenv("DQLIB_FIGURES", str(tmp_path))
+    return tmp_path
+
+
+def sample_run(T=400):
+    t = np.concatenate([[0.0], np.logspace(-5, 1, T - 1)])
+    x_d = np.array([0.0, 0.707107, 0.707107, 0.0, 0.281807, -0.38007, 0.38007, 0.281807])
+    x0 = np.array([-0.275, -0.432, 0.847, -0.140, -0.184, -0.387, -0.197, 0.362])
+    decay = np.exp(-t / 2e-3)[:, None]
+    x = x_d + (x0 - x_d) * decay
+    omega = 1.1 * np.cos(5 * t)
+    return t, x, x_d, omega
+
+
+def test_import_dqlib_does_not_load_matplotlib():
+    code = "import sys, dqlib; print('matplotlib' in sys.modules)"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == "False"
+
+
+def test_saving_the_same_figure_twice_gives_the_same_bytes(out):
+    t, x, x_d, omega = sample_run()
+    paths = []
+    for _ in range(2):
+        fig = plotting.plot_components(t, x, x_d, omega)
+        png = plotting.save_figure(fig, "fig1_test")
+        paths.append((png.read_bytes(), png.with_suffix(".pdf").read_bytes()))
+    assert png == out / "fig1_test.png"
+    assert paths[0] == paths[1]
+    assert b"CreationDate" not in paths[0][1]
+
+
+@pytest.mark.parametrize("name", ["", "a b", "../x", "fig.png", None])
+def test_bad_figure_names_are_rejected(out, name):
+    t = sample_run()[0]
+    fig = plotting.plot_error_norm(t, np.ones(t.size), np.ones(t.size))
+    with pytest.raises(ValueError, match="figure name"):
+        plotting.save_figure(fig, name)
+
+
+def test_figures_dir_without_a_book_raises(tmp_path, monkeypatch):
+    monkeypatch.delenv("DQLIB_FIGURES", raising=False)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(FileNotFoundError, match="_config.yml"):
+        plotting.figures_dir()
+
+
+def test_figures_dir_is_next_to_book(tmp_path, monkeypatch):
+    monkeypatch.delenv("DQLIB_FIGURES", raising=False)
+    (tmp_path / "book").mkdir()
+    (tmp_path / "_config.yml").write_text("title: t\n")
+    monkeypatch.chdir(tmp_path / "book")
+    assert plotting.figures_dir() == tmp_path / "figures"
+
+
+def test_the_caption_styles_of_the_paper():
+    s = plotting.STYLES
+    assert (s["disturbance"]["color"], s["disturbance"]["linestyle"]) == ("green", "--")
+    assert (s["desired"]["color"], s["desired"]["linestyle"]) == ("red", "-.")
+    assert (s["measured"]["color"], s["measured"]["linestyle"]) == ("black", "-")
+    assert (s["position_reference"]["color"], s["position_reference"]["linestyle"]) == ("black", "--")
+    assert (s["position_measured"]["color"], s["position_measured"]["linestyle"]) == ("green", "-")
+    assert s["baseline"]["color"] == "lightgreen"
+
+
+def test_fig1_draws_the_styles_of_its_caption():
+    t, x, x_d, omega = sample_run()
+    fig = plotting.plot_components(t, x, x_d, omega, time_scale="log")
+    main = [ax for ax in fig.axes if ax.get_ylabel()]
+    assert len(main) == 8
+    first = main[0]
+    assert first.get_xscale() == "log"
+    measured, desired = first.get_lines()[:2]
+    assert measured.get_color() == "black" and measured.get_linestyle() == "-"
+    assert desired.get_color() == "red" and desired.get_linestyle() == "-."
+    np.testing.assert_array_equal(measured.get_ydata(), x[1:, 0])   # t = 0 is off a log axis
+    twins = [ax for ax in fig.axes if not ax.get_ylabel()]
+    assert all(ax.get_lines()[0].get_linestyle() == "--" for ax in twins)
+
+
+def test_fig2_fig3_fig4_build():
+    t, x, x_d, omega = sample_run()
+    p = x[:, 5:8]
+    fig2 = plotting.plot_position(t, p, x_d[5:8], time_scale="linear")
+    assert fig2.axes[0].get_lines()[1].get_color() == "green"
+    fig3 = plotting.plot_error_norm(t, np.linalg.norm(x - x_d, axis=1) + 1e-6, omega)
+    assert [ax.get_xscale() for ax in fig3.axes[:2]] == ["linear", "log"]
+    fig4 = plotting.plot_effort(t, {"Corollary 1": np.ones(t.size), "baseline": 3 * np.ones(t.size)})
+    colors = {line.get_label(): line.get_color() for line in fig4.axes[0].get_lines()}
+    assert colors == {"Corollary 1": "black", "baseline": "lightgreen"}
+
+
+def test_bad_inputs_raise_value_errors():
+    t, x, x_d, omega = sample_run()
+    with pytest.raises(ValueError, match="x must have shape"):
+        plotting.plot_components(t, x[:, :7], x_d, omega)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        plotting.plot_components(t[::-1], x, x_d, omega)
+    with pytest.raises(ValueError, match="time_scale"):
+        plotting.plot_components(t, x, x_d, omega, time_scale="loglog")
+    with pytest.raises(ValueError, match="one style per"):
+        plotting.plot_effort(t, {"a": np.ones(t.size)})
