@@ -1,0 +1,118 @@
+# The companion's two commands:
+#   make book   build the HTML book into _build/html (notebooks executed through the cache)
+#   make test   unit tests + doctests, nbval over every notebook, strict book build (forced execution),
+#               and a headless-Chromium check of the built pages
+# Both create the virtual environment .venv from requirements.txt when it is missing.
+# Other targets: make env | notebooks | notebook NB=05_experiment | clean | distclean | help
+
+SHELL := /bin/bash
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.companion-installed
+BUILD := _build
+JB_STRICT := -W -n --keep-going
+CELL_TIMEOUT := 600
+
+# Numbers must not drift with the machine: one BLAS/OpenMP thread, no GUI backend.
+export OMP_NUM_THREADS := 1
+export OPENBLAS_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
+export NUMBA_NUM_THREADS := 1
+export MPLBACKEND := Agg
+export PYTHONHASHSEED := 0
+export PYDEVD_DISABLE_FILE_VALIDATION := 1
+
+.PHONY: help env book test test-unit test-notebooks test-book test-browser notebooks notebook clean distclean
+
+help:
+	@sed -n '1,8p' Makefile | sed 's/^# \{0,1\}//'
+
+# ---------------------------------------------------------------------------------------------------------
+# Environment: .venv from requirements.txt (every pin exact), then dqlib itself, editable, without deps.
+$(STAMP): requirements.txt pyproject.toml
+	@if [ ! -x $(BIN)/python ]; then \
+	  echo ">>> creating $(VENV) with $(PYTHON)"; \
+	  $(PYTHON) -m venv $(VENV) || exit 1; \
+	fi
+	@start=$$(date +%s); \
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt && \
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -e . && \
+	echo ">>> environment ready in $$(( $$(date +%s) - start )) s ($$(du -sh $(VENV) | cut -f1) in $(VENV))"
+	@touch $(STAMP)
+
+env: $(STAMP)
+
+# ---------------------------------------------------------------------------------------------------------
+# The book. The execution cache (_build/.jupyter_cache) is kept between `make book` runs; the HTML and the
+# doctrees are not, so every warning of every page is seen on every build.
+book: $(STAMP)
+	@rm -rf $(BUILD)/html $(BUILD)/.doctrees $(BUILD)/jupyter_execute
+	@$(BIN)/python tools/book_config.py $(BUILD)/config/_config.yml
+	@start=$$(date +%s); \
+	if $(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT); then \
+	  echo; echo "==== make book: built in $$(( $$(date +%s) - start )) s ===="; \
+	  echo "Open file://$(CURDIR)/$(BUILD)/html/index.html"; \
+	else \
+	  echo; echo "==== make book: FAILED after $$(( $$(date +%s) - start )) s (warnings are errors; see above) ===="; \
+	  exit 1; \
+	fi
+
+# ---------------------------------------------------------------------------------------------------------
+# The tests. Every step runs even when an earlier one fails, then a summary is printed; the exit status is
+# non-zero when any step failed.
+TEST_STEPS := test-unit test-notebooks test-book test-browser
+
+test: $(STAMP)
+	@status=0; passed=0; failed=0; summary=""; \
+	for step in $(TEST_STEPS); do \
+	  start=$$(date +%s); \
+	  if $(MAKE) --no-print-directory $$step; then result=PASS; passed=$$((passed+1)); \
+	  else result=FAIL; failed=$$((failed+1)); status=1; fi; \
+	  summary="$$summary$$(printf '\n  %-16s %s  (%d s)' $$step $$result $$(( $$(date +%s) - start )))"; \
+	done; \
+	echo; echo "==== make test summary ===="; echo "$$summary" | sed '/^$$/d'; \
+	echo "steps: $$passed passed, $$failed failed"; \
+	exit $$status
+
+test-unit: $(STAMP)
+	@echo; echo "==== unit tests (pytest tests) and docstring examples (pytest --doctest-modules dqlib) ===="
+	@$(BIN)/python -m pytest -q -p no:cacheprovider tests && \
+	$(BIN)/python -m pytest -q -p no:cacheprovider --doctest-modules dqlib
+
+test-notebooks: $(STAMP)
+	@echo; echo "==== nbval: re-execute every notebook in book/ and compare with the stored outputs ===="
+	@$(BIN)/python -m pytest -q -p no:cacheprovider --nbval --nbval-current-env \
+	  --nbval-cell-timeout=$(CELL_TIMEOUT) --nbval-sanitize-with tests/nbval_sanitize.cfg book/
+
+test-book: $(STAMP)
+	@echo; echo "==== strict book build: clean $(BUILD), every notebook executed afresh, -W -n --keep-going ===="
+	@rm -rf $(BUILD)
+	@$(BIN)/python tools/book_config.py $(BUILD)/config/_config.yml --execute force
+	@start=$$(date +%s); \
+	$(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT) && \
+	echo "book built in $$(( $$(date +%s) - start )) s"
+
+test-browser: $(STAMP)
+	@echo; echo "==== headless Chromium over $(BUILD)/html: MathJax typeset, images load, links resolve, no network ===="
+	@$(BIN)/python tests/browser/check_book.py $(BUILD)/html --screenshots $(BUILD)/screenshots
+
+# ---------------------------------------------------------------------------------------------------------
+# Re-execute the stored notebooks in place (top to bottom, one fresh kernel each), as nbval will compare them.
+notebooks: $(STAMP)
+	@cd book && for nb in *.ipynb; do \
+	  echo ">>> executing book/$$nb"; \
+	  ../$(BIN)/jupyter nbconvert --to notebook --execute --inplace \
+	    --ExecutePreprocessor.timeout=$(CELL_TIMEOUT) "$$nb" || exit 1; \
+	done
+
+notebook: $(STAMP)
+	@test -n "$(NB)" || { echo "usage: make notebook NB=05_experiment"; exit 2; }
+	@cd book && ../$(BIN)/jupyter nbconvert --to notebook --execute --inplace \
+	  --ExecutePreprocessor.timeout=$(CELL_TIMEOUT) "$(basename $(NB)).ipynb"
+
+clean:
+	rm -rf $(BUILD)
+
+distclean: clean
+	rm -rf $(VENV) *.egg-info .pytest_cache .hypothesis

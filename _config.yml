@@ -1,0 +1,122 @@
+# Jupyter Book 1.x configuration for the companion to
+# Figueredo, Adorno, Ishihara and Borges, "Robust kinematic control of manipulator robots using dual
+# quaternion representation", ICRA 2013.
+#
+# `make book` builds with this file as it is (notebooks executed through the cache in _build/.jupyter_cache).
+# `make test` builds with a derived copy (tools/book_config.py --execute force) so every notebook is executed
+# afresh in CI. Both builds are strict (-W -n --keep-going on a clean _build).
+
+title: "Robust kinematic control with dual quaternions: a reproducible companion"
+author: "The companion's contributors"
+copyright: "2025"
+logo: ""
+
+# The book's root is the repository root (so `figures/` and `dqlib/` are reachable); build only what _toc.yml
+# lists, and never scan the virtual environment or build folders.
+only_build_toc_files: true
+exclude_patterns:
+  - _build
+  - .venv
+  - .git
+  - "**.ipynb_checkpoints"
+  - .jupyter_cache
+  - .pytest_cache
+  - .hypothesis
+  - README.md
+  - benchmarks
+  - tests
+  - tools
+  - dqlib
+  - "*.egg-info"
+
+execute:
+  execute_notebooks: cache   # `make test` switches this to `force` (see tools/book_config.py)
+  cache: ""                   # default: _build/.jupyter_cache, wiped with _build
+  timeout: 600                # seconds per cell; the heaviest cells (robot-in-the-loop sweeps) take well under this
+  run_in_temp: false          # notebooks run with the working directory book/ (they write ../figures/)
+  allow_errors: false
+  stderr_output: show
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - colon_fence
+    - deflist
+    - dollarmath
+    - html_image
+    - substitution
+    - tasklist
+  myst_dmath_double_inline: true
+  myst_heading_anchors: 3
+
+bibtex_bibfiles:
+  - references.bib
+
+html:
+  use_repository_button: true
+  use_issues_button: false
+  use_edit_page_button: false
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  baseurl: ""
+  extra_footer: >-
+    Built with Jupyter Book from stored, executed notebooks; every number on these pages is re-checked by
+    <code>make test</code>.
+
+# Launch buttons (Binder, Colab) and the repository button need the public repository's address.
+# There is no public repository yet: the URL below is a PLACEHOLDER. A publisher sets the real one either by
+# editing `url:` here or, without editing, with `make book BOOK_REPOSITORY_URL=https://github.com/OWNER/REPO`
+# (tools/book_config.py substitutes it). See README.md, "Publishing".
+repository:
+  url: https://github.com/PLACEHOLDER-OWNER/PLACEHOLDER-REPOSITORY
+  path_to_book: ""
+  branch: main
+
+launch_buttons:
+  notebook_interface: jupyterlab
+  binderhub_url: "https://mybinder.org"
+  colab_url: "https://colab.research.google.com"
+  thebe: false
+
+sphinx:
+  extra_extensions:
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon
+    - sphinx-mathjax-offline   # bundles MathJax 3 into _static/mathjax: math renders with no network
+  local_extensions:
+    sphinx_pyrefs: tools/      # links docstring references to re-exported dqlib names (tools/sphinx_pyrefs.py)
+  config:
+    # Strictness: a notebook that raises fails the build (the default only warns and carries on).
+    nb_execution_raise_on_error: true
+    nb_execution_show_tb: true
+    nb_merge_streams: true
+    # Citations (sphinxcontrib-bibtex, loaded by Jupyter Book): author-year in the text.
+    bibtex_reference_style: author_year
+    bibtex_default_style: plain
+    # MathJax: sphinx-mathjax-offline points mathjax_path at the bundled copy; load it synchronously-deferred
+    # like the CDN default. No CDN URL anywhere (checked by tests/browser/check_book.py).
+    mathjax3_config:
+      tex:
+        macros:
+          dq: ["\\underline{\\boldsymbol{#1}}", 1]
+          vecop: "\\operatorname{vec}"
+    # API reference (book/api.md): numpydoc docstrings through napoleon. Types are shown as text, not as
+    # cross-references, because -n (nitpicky) would otherwise fail on `ndarray`, `array_like`, ... for which
+    # no offline inventory exists (intersphinx would need the network).
+    napoleon_google_docstring: false
+    napoleon_numpy_docstring: true
+    napoleon_use_param: false
+    napoleon_use_rtype: false
+    napoleon_use_ivar: true
+    autodoc_typehints: none
+    autodoc_member_order: bysource
+    autodoc_default_options:
+      members: true
+      undoc-members: true
+      show-inheritance: false
+    # -n stays on for every cross-reference of the book ({ref}, {eq}, {numref}, {doc}, {cite}, and references
+    # to dqlib's own objects). Ignored, narrowly: Python types written as text in docstrings ("numpy.ndarray,
+    # shape (..., 8)") and targets outside dqlib (no offline inventory for numpy/scipy).
+    nitpick_ignore_regex:
+      - ["py:class", "(?!dqlib\\.).*"]
+      - ["py:(func|meth|mod|data|obj)", "(numpy|scipy|matplotlib|cvxpy)(\\..*)?"]
