@@ -18,7 +18,8 @@ from .error import disturbance_gain
 from .kinematics import SerialManipulator
 from .robots import THETA_DESIRED_DEG, THETA_INIT_DEG, comau_smart_six
 
-__all__ = ["SectionV", "section_v", "GAMMA", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY"]
+__all__ = ["SectionV", "section_v", "CosineDisturbance", "time_grid", "run_error_model", "run_robot_model",
+           "GAMMA", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY"]
 
 GAMMA = 0.002
 DISTURBANCE_AMPLITUDE = 1.1
@@ -78,3 +79,46 @@ def section_v():
         omega=CosineDisturbance(DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY),
         disturbance_amplitude=DISTURBANCE_AMPLITUDE, disturbance_frequency=DISTURBANCE_FREQUENCY,
     )
+
+
+def time_grid(t1=10.0, dt=1e-3):
+    """Output times ``0, dt, ..., t1`` (the paper's runs last ``t_1 = 10 s``)."""
+    return np.linspace(0.0, t1, int(round(t1 / dt)) + 1)
+
+
+def run_error_model(controller, *, zero_initial_error=True, t1=10.0, dt=1e-3, setup=None):
+    """Section V in the error model: ``e' = -K e - B_w omega`` from ``e = 0`` or from ``e(x_init)``.
+
+    ``controller`` is an HInfController, a BaselineController or a Design.
+    """
+    from .error import invariant_error
+    from .simulation import simulate_error_model
+
+    s = section_v() if setup is None else setup
+    e0 = None if zero_initial_error else _initial_error(controller, s)
+    return simulate_error_model(controller, s.Bw, s.omega, time_grid(t1, dt), e0=e0)
+
+
+def _initial_error(controller, s):
+    from .error import invariant_error
+
+    # the error model of either law is written in the invariant error vec e
+    return invariant_error(s.x_init, s.x_d)
+
+
+def run_robot_model(controller, *, zero_initial_error=False, t1=10.0, dt=1e-3, setup=None, **kwargs):
+    """Section V in the robot model: the Comau from ``q_init`` (or ``q_desired``) to ``x_d``.
+
+    ``controller`` is an HInfController, a BaselineController or a Design
+    (wrapped in an HInfController).  Extra keyword arguments go to
+    :func:`~dqlib.simulation.simulate_robot`.  This is the function to time
+    for the "10 s run in at most 1 s" target.
+    """
+    from .controllers import HInfController
+    from .simulation import simulate_robot
+
+    s = section_v() if setup is None else setup
+    if not hasattr(controller, "law"):
+        controller = HInfController(controller)
+    q0 = s.q_desired if zero_initial_error else s.q_init
+    return simulate_robot(s.robot, controller, q0, s.x_d, s.B, s.omega, time_grid(t1, dt), **kwargs)
