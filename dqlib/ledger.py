@@ -40,13 +40,14 @@ from numbers import Integral, Real
 from pathlib import Path
 
 __all__ = ["FIELDS", "STATUSES", "MODELS", "check_claim", "load_claims", "record_claims",
-           "claims_table", "status_counts", "format_value", "parse_bound"]
+           "claims_table", "status_counts", "format_value", "parse_bound", "markdown_table"]
 
 FIELDS = ("id", "paper_section", "quantity", "paper_value", "our_value", "tolerance",
           "status", "model", "alpha", "note")
 STATUSES = ("reproduced", "differs", "not stated in the paper")
 MODELS = ("error", "robot", "kinematics", None)
 _SIGNIFICANT = 6
+_NOISE_FLOOR = 1e-12   # stored values smaller than this in magnitude are round-off: stored as 0.0
 
 
 def _plain(value):
@@ -59,7 +60,9 @@ def _plain(value):
         return int(value)
     if isinstance(value, Real):
         value = float(value)
-        if math.isfinite(value) and value != 0.0:
+        if abs(value) < _NOISE_FLOOR:
+            return 0.0      # round-off (e.g. -1.7e-16 for an exact zero) would differ between machines
+        if math.isfinite(value):
             # Stored values keep 6 significant digits, the precision the book compares at.
             return float(f"{value:.{_SIGNIFICANT}g}")
         return value
@@ -154,6 +157,12 @@ def check_claim(claim):
         raise ValueError(f"claim {claim['id']!r}: status {claim['status']!r} needs a note saying why")
 
 
+def _compact_lists(text):
+    # Lists of numbers on one line: one entry per line makes the file long and its diffs hard to read.
+    return re.sub(r"\[\s+([-+0-9.eE,\s]*?|(?:true|false|null)[a-z,\s]*?)\s+\]",
+                  lambda m: "[" + ", ".join(v.strip() for v in m.group(1).split(",")) + "]", text)
+
+
 def _default_path():
     from .plotting import figures_dir  # the book's figures/ directory
     return figures_dir() / "claims.json"
@@ -179,7 +188,8 @@ def record_claims(claims, path=None):
     claims : list of dict
         Entries with exactly the fields :data:`FIELDS`.  NumPy scalars and
         arrays are accepted and stored as Python numbers and lists, floats
-        rounded to 6 significant digits.
+        rounded to 6 significant digits and those below ``1e-12`` in
+        magnitude (round-off) stored as ``0.0``.
     path : path-like, optional
         Default ``figures/claims.json``.
 
@@ -206,7 +216,7 @@ def record_claims(claims, path=None):
         raise ValueError(f"duplicate claim ids: {sorted({i for i in ids if ids.count(i) > 1})}")
     merged = {c["id"]: c for c in load_claims(path)}
     merged.update({c["id"]: c for c in written})
-    text = json.dumps([merged[k] for k in sorted(merged)], indent=1) + "\n"
+    text = _compact_lists(json.dumps([merged[k] for k in sorted(merged)], indent=1, ensure_ascii=False)) + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".claims-", suffix=".json")
     with os.fdopen(fd, "w") as handle:
@@ -244,6 +254,27 @@ def _cell(text):
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
+def markdown_table(header, rows):
+    """A Markdown table: ``header`` a sequence of column titles, ``rows`` sequences of cells.
+
+    Cells are converted with ``str`` (pipes escaped); format numbers before
+    passing them.
+
+    Raises
+    ------
+    ValueError
+        If a row does not have one cell per column.
+    """
+    header = list(header)
+    lines = ["| " + " | ".join(_cell(h) for h in header) + " |", "|" + "---|" * len(header)]
+    for row in rows:
+        row = list(row)
+        if len(row) != len(header):
+            raise ValueError(f"row {row!r} has {len(row)} cells, the header {len(header)}")
+        lines.append("| " + " | ".join(_cell(c) for c in row) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def claims_table(claims):
     """The ledger as Markdown: one table per paper section, then counts per status.
 
@@ -262,15 +293,11 @@ def claims_table(claims):
     sections = sorted({c["paper_section"] for c in claims}, key=_section_key)
     for section in sections:
         rows = sorted((c for c in claims if c["paper_section"] == section), key=lambda c: c["id"])
-        lines += [f"**Section {section}**", "",
-                  "| id | quantity | status | paper | ours | tolerance | model | alpha | note |",
-                  "|---|---|---|---|---|---|---|---|---|"]
-        for c in rows:
-            cells = [c["id"], c["quantity"], c["status"], format_value(c["paper_value"]),
-                     format_value(c["our_value"]), format_value(c["tolerance"], 2),
-                     format_value(c["model"]), format_value(c["alpha"]), c["note"] or ""]
-            lines.append("| " + " | ".join(_cell(x) for x in cells) + " |")
-        lines.append("")
+        header = ("id", "quantity", "status", "paper", "ours", "tolerance", "model", "alpha", "note")
+        cells = [(c["id"], c["quantity"], c["status"], format_value(c["paper_value"]),
+                  format_value(c["our_value"]), format_value(c["tolerance"], 2),
+                  format_value(c["model"]), format_value(c["alpha"]), c["note"] or "") for c in rows]
+        lines += [f"**Section {section}**", "", markdown_table(header, cells)]
     counts = status_counts(claims)
     lines.append(f"**{len(claims)} entries:** " + ", ".join(f"{n} {s}" for s, n in counts.items()) + ".")
     return "\n".join(lines) + "\n"
