@@ -15,7 +15,19 @@ are tested against.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+
+_VECTOR = types.Array(types.float64, 1, "C")
+_READONLY_VECTOR = types.Array(types.float64, 1, "C", readonly=True)
+
+
+@njit([types.boolean(_VECTOR), types.boolean(_READONLY_VECTOR)], cache=True)
+def all_finite(x):
+    """Whether every entry of the contiguous 1-D float array ``x`` is finite."""
+    for k in range(x.shape[0]):
+        if not math.isfinite(x[k]):
+            return False
+    return True
 
 
 @njit(cache=True, inline="always")

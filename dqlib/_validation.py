@@ -6,9 +6,9 @@ who passes a wrong shape, a non-finite value or a non-unit pose gets a
 ``IndexError`` from deep inside a computation.
 """
 
-import math
-
 import numpy as np
+
+from ._kernels import all_finite as _all_finite
 
 #: Tolerance for "unit" dual quaternions: ``2**20`` machine epsilons
 #: (about 2.3e-10).  A product of ``m`` unit dual quaternions drifts from the
@@ -66,15 +66,10 @@ def as_array(x, name, last_dim=None, ndim_min=1, check_finite=True):
 def all_finite(arr):
     """Whether every entry of the float array ``arr`` is finite.
 
-    For a 1-D array the sum of squares is tested first (one BLAS call, ~1 us
-    instead of ~3 us for ``isfinite(...).all()`` on a short vector): a NaN or
-    an infinity makes it non-finite, so a finite sum proves every entry finite;
-    only a non-finite sum (which a huge finite entry can also cause, by
-    overflow) falls through to the entry-wise test.
+    A compiled loop (:func:`dqlib._kernels.all_finite`): ~0.5 us on a short
+    vector, against ~3 us for NumPy's ``isfinite(arr).all()``.
     """
-    if arr.ndim == 1 and math.isfinite(arr.dot(arr)):
-        return True
-    return bool(np.isfinite(arr).all())
+    return _all_finite(np.ascontiguousarray(arr).reshape(-1))
 
 
 def as_dual_quaternion(x, name="x"):

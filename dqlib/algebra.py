@@ -43,6 +43,8 @@ __all__ = [
     "quaternion_from_axis_angle",
     "from_rotation_translation",
     "random_unit",
+    "log",
+    "exp",
     "UNIT_TOLERANCE",
 ]
 
@@ -450,6 +452,71 @@ def from_rotation_translation(r, p):
             f"leading shapes of r {r.shape} and p {p.shape} do not broadcast"
         ) from exc
     return _from_rotation_translation(r, p)
+
+
+def log(x):
+    """Logarithm of unit dual quaternions, as DQ Robotics' ``log``.
+
+    For ``x = r + eps (1/2) p r`` with ``r = cos(phi/2) + sin(phi/2) n``,
+    ``log x = (phi/2) n + eps (1/2) p``: a pure dual quaternion (zero real
+    parts) with ``phi`` in ``[0, 2 pi]``.  :func:`exp` inverts it.  For
+    ``r = -1`` (``phi = 2 pi``, axis undefined) the axis ``k`` is used.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+        Unit dual quaternions.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+
+    Raises
+    ------
+    ValueError
+        If ``x`` is not a unit dual quaternion (within :data:`UNIT_TOLERANCE`).
+    """
+    x = as_unit_dual_quaternion(x, "x")
+    w, v = x[..., 0], x[..., 1:4]
+    s = np.linalg.norm(v, axis=-1)
+    half = np.arctan2(s, w)                       # phi / 2 in [0, pi]
+    factor = np.divide(half, s, out=np.zeros_like(s), where=s > 0)
+    primary = factor[..., None] * v
+    primary[..., 2] = np.where((s == 0) & (w < 0), np.pi, primary[..., 2])
+    out = np.zeros(x.shape)
+    out[..., 1:4] = primary
+    out[..., 5:8] = 0.5 * _translation(x)
+    return out
+
+
+def exp(y):
+    """Exponential of pure dual quaternions, the inverse of :func:`log`.
+
+    For ``y = a + eps b`` with pure quaternions ``a`` (``|a| = phi/2``) and
+    ``b``, ``exp y = r + eps b r`` with ``r = cos|a| + (sin|a| / |a|) a``, a
+    unit dual quaternion (DQ Robotics' ``exp``).
+
+    Parameters
+    ----------
+    y : array_like, shape (..., 8)
+        Pure dual quaternions: entries 0 and 4 must be zero.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 8)
+
+    Raises
+    ------
+    ValueError
+        If a real part (entry 0 or 4) of ``y`` is not zero.
+    """
+    y = as_dual_quaternion(y, "y")
+    if np.any(y[..., 0] != 0.0) or np.any(y[..., 4] != 0.0):
+        raise ValueError("y must be a pure dual quaternion: entries 0 and 4 (the real parts) must be zero")
+    a = y[..., 1:4]
+    phi_half = np.linalg.norm(a, axis=-1, keepdims=True)
+    r = np.concatenate([np.cos(phi_half), np.sinc(phi_half / np.pi) * a], axis=-1)
+    return np.concatenate([r, _qmul(y[..., 4:], r)], axis=-1)
 
 
 def random_unit(rng, size=(), translation_scale=1.0):
