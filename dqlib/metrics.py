@@ -65,9 +65,13 @@ def frequency_response(K, Bw, w):
     K, Bw = _check_system(K, Bw)
     w = np.atleast_1d(as_array(w, "w", ndim_min=0))
     n = K.shape[0]
-    out = np.empty(w.size)
-    for i, wi in enumerate(w.ravel()):
-        out[i] = np.linalg.norm(np.linalg.solve(1j * wi * np.eye(n) + K, Bw), 2)
+    flat = w.ravel()
+    out = np.empty(flat.size)
+    for start in range(0, flat.size, 4096):           # batched, in chunks to bound memory
+        wi = flat[start:start + 4096]
+        A = 1j * wi[:, None, None] * np.eye(n) + K
+        X = np.linalg.solve(A, np.broadcast_to(Bw.astype(complex), (wi.size,) + Bw.shape))
+        out[start:start + wi.size] = np.linalg.svd(X, compute_uv=False)[:, 0]
     return out.reshape(w.shape)
 
 
