@@ -90,16 +90,13 @@ sphinx:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true
+    # Download buttons give the notebook file (.ipynb) rather than showing its JSON: _static/download-ipynb.js
+    html_js_files: ["download-ipynb.js"]
     # Citations (sphinxcontrib-bibtex, loaded by Jupyter Book): author-year in the text.
     bibtex_reference_style: author_year
     bibtex_default_style: plain
-    # MathJax: sphinx-mathjax-offline points mathjax_path at the bundled copy; load it synchronously-deferred
-    # like the CDN default. No CDN URL anywhere (checked by tests/browser/check_book.py).
-    mathjax3_config:
-      tex:
-        macros:
-          dq: ["\\underline{\\boldsymbol{#1}}", 1]
-          vecop: "\\operatorname{vec}"
+    # MathJax: sphinx-mathjax-offline sets mathjax_path to its bundled copy (_static/mathjax/tex-chtml.js);
+    # no CDN URL anywhere (tests/browser/check_book.py checks every page).
     # API reference (book/api.md): numpydoc docstrings through napoleon. Types are shown as text, not as
     # cross-references, because -n (nitpicky) would otherwise fail on `ndarray`, `array_like`, ... for which
     # no offline inventory exists (intersphinx would need the network).
