@@ -40,7 +40,8 @@ from numbers import Integral, Real
 from pathlib import Path
 
 __all__ = ["FIELDS", "STATUSES", "MODELS", "check_claim", "load_claims", "record_claims",
-           "claims_table", "status_counts", "format_value", "parse_bound", "markdown_table"]
+           "claims_table", "status_counts", "format_value", "parse_bound", "markdown_table",
+           "save_data", "load_data"]
 
 FIELDS = ("id", "paper_section", "quantity", "paper_value", "our_value", "tolerance",
           "status", "model", "alpha", "note")
@@ -223,6 +224,50 @@ def record_claims(claims, path=None):
         handle.write(text)
     os.replace(tmp, path)
     return written
+
+
+def save_data(name, data, directory=None):
+    """Write ``data`` (a dict of numbers, lists, arrays) to ``figures/NAME.json``, deterministically.
+
+    For results one notebook computes and a later one reuses (so the same
+    simulation is not run twice).  Values are stored like ledger values: 6
+    significant digits, round-off as 0.0, keys sorted.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
+        raise ValueError(f"data name must be letters, digits, '-' or '_', got {name!r}")
+    if not isinstance(data, dict):
+        raise ValueError(f"data must be a dict, got {type(data).__name__}")
+    if directory is None:
+        from .plotting import figures_dir
+        directory = figures_dir()
+    path = Path(directory) / f"{name}.json"
+    text = json.dumps({k: _plain(data[k]) for k in sorted(data)}, ensure_ascii=False) + "\n"
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{name}-", suffix=".json")
+    with os.fdopen(fd, "w") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
+    return path
+
+
+def load_data(name, directory=None):
+    """Read what :func:`save_data` wrote (lists stay lists; wrap them in ``np.asarray``).
+
+    Raises
+    ------
+    FileNotFoundError
+        With a hint to execute the notebook that writes it.
+    """
+    if directory is None:
+        from .plotting import figures_dir
+        directory = figures_dir()
+    path = Path(directory) / f"{name}.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: execute the notebook that writes it first")
+    return json.loads(path.read_text())
 
 
 def format_value(value, digits=4):

@@ -20,7 +20,8 @@ import matplotlib
 import numpy as np
 
 __all__ = ["STYLES", "COMPONENT_LABELS", "figures_dir", "save_figure", "plot_components",
-           "plot_position", "plot_error_norm", "plot_effort", "set_time_axis"]
+           "plot_position", "plot_error_norm", "plot_effort", "set_time_axis",
+           "transient_time_grid"]
 
 #: Line styles of the paper's captions (Figs. 1, 2 and 4).
 STYLES = {
@@ -122,6 +123,25 @@ def _check_series(values, t, name, width=None):
     return values
 
 
+def transient_time_grid(t1=10.0, *, first=1e-6, split=0.1, n_log=400, dt=0.01):
+    """Output times that resolve a millisecond transient and a run of seconds.
+
+    ``0``, then ``n_log`` log-spaced times from ``first`` to ``split``, then a
+    uniform step ``dt`` up to ``t1``: about ``n_log + (t1 - split)/dt`` samples
+    instead of the ``t1/first`` a uniform grid would need.
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    if not 0 < first < split < t1 or n_log < 2 or not 0 < dt <= t1 - split:
+        raise ValueError(f"need 0 < first < split < t1, n_log >= 2 and 0 < dt <= t1 - split; got "
+                         f"first={first}, split={split}, t1={t1}, n_log={n_log}, dt={dt}")
+    steps = int(round((t1 - split) / dt))
+    return np.concatenate([[0.0], np.geomspace(first, split, n_log), split + (t1 - split) *
+                           np.arange(1, steps + 1) / steps])
+
+
 def set_time_axis(ax, t, time_scale):
     """Linear axis over ``[t0, t_end]`` or log axis from the first positive sample.
 
@@ -165,9 +185,10 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     """Fig. 1: the eight entries of ``vec x_m(t)`` with ``vec x_d`` and the disturbance.
 
     Measured black solid, desired red dash-dotted, disturbance green dashed
-    (the caption's styles).  The disturbance is drawn on a twin axis on the
-    right of each panel, in its own units, because its amplitude (1.1 in
-    Section V) is not on the scale of a unit dual quaternion's entries.
+    (the caption's styles).  The disturbance is drawn normalised to unit
+    amplitude, ``omega(t) / max|omega|``, on the same axis as the entries (which
+    lie in ``[-1, 1]``), so its phase can be read against them; a twin axis per
+    panel would double the number of axes to draw.
 
     Parameters
     ----------
@@ -175,7 +196,7 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     x : array_like, shape (T, 8)
         ``vec x_m(t)``.
     x_d : array_like, shape (8,)
-    omega : array_like, shape (T,) or (T, m)
+    omega : array_like, shape (T,) or (T, 1)
     time_scale : {"log", "linear"}
 
     Returns
@@ -187,23 +208,23 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     x_d = np.asarray(x_d, dtype=float)
     if x_d.shape != (8,):
         raise ValueError(f"x_d must have shape (8,), got {x_d.shape}")
-    omega = _check_series(omega, t, "omega")
-    fig, axes = _new_figure(4, 2, (8.0, 8.0), sharex=True, bottom=0.07, top=0.92)
+    omega = _check_series(omega, t, "omega", 1)[:, 0]
+    scale = np.abs(omega).max()
+    if scale == 0:
+        raise ValueError("omega is identically zero")
+    fig, axes = _new_figure(4, 2, (8.0, 7.5), sharex=True, bottom=0.07, top=0.93, wspace=0.25)
     for i, ax in enumerate(axes.T.ravel()):   # primary part in the left column, dual part right
         keep = set_time_axis(ax, t, time_scale)
         ax.label_outer(remove_inner_ticks=True)
-        ax.plot(t[keep], x[keep, i], **STYLES["measured"], label="measured $x_m$")
+        ax.plot(t[keep], omega[keep] / scale, **STYLES["disturbance"],
+                label=f"disturbance $\\omega(t)/{scale:.3g}$")
         ax.axhline(x_d[i], **STYLES["desired"], label="desired $x_d$")
+        ax.plot(t[keep], x[keep, i], **STYLES["measured"], label="measured $x_m$")
         ax.set_ylabel(labels[i])
-        twin = ax.twinx()
-        twin.plot(t[keep], omega[keep], **STYLES["disturbance"], label="disturbance $\\omega$ (right axis)")
-        twin.tick_params(axis="y", colors="green", labelsize="small", labelright=i >= 4)
         if i in (3, 7):
             ax.set_xlabel("time t [s]" + (" (log scale)" if time_scale == "log" else ""))
-    handles = axes[0, 0].get_legend_handles_labels()
-    twin_handles = fig.axes[-1].get_legend_handles_labels()
-    fig.legend(handles[0] + twin_handles[0], handles[1] + twin_handles[1], loc="upper center",
-               ncols=3, fontsize="small")
+    handles, names = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="upper center", ncols=3, fontsize="small")
     return fig
 
 
@@ -259,7 +280,7 @@ def plot_error_norm(t, e_norm, omega, *, time_scales=("linear", "log")):
     t = _check_time(t)
     e_norm = _check_series(e_norm, t, "e_norm", 1)[:, 0]
     omega = _check_series(omega, t, "omega")
-    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.4))
+    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.6), bottom=0.16)
     for ax, scale in zip(axes[0], time_scales):
         keep = set_time_axis(ax, t, scale)
         ax.plot(t[keep], e_norm[keep], **STYLES["measured"], label="$\\|\\mathrm{vec}\\,e(t)\\|_2$")
@@ -297,7 +318,7 @@ def plot_effort(t, efforts, *, styles=("corollary1", "baseline"), time_scales=("
         raise ValueError(f"need one style per effort curve, got {len(efforts)} curves and "
                          f"{len(styles)} styles")
     curves = {label: _check_series(v, t, f"efforts[{label!r}]", 1)[:, 0] for label, v in efforts.items()}
-    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.4))
+    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.6), bottom=0.16)
     for ax, scale in zip(axes[0], time_scales):
         keep = set_time_axis(ax, t, scale)
         # Light green first, underneath, so the black curve stays visible where they overlap.

@@ -82,16 +82,15 @@ def test_the_caption_styles_of_the_paper():
 def test_fig1_draws_the_styles_of_its_caption():
     t, x, x_d, omega = sample_run()
     fig = plotting.plot_components(t, x, x_d, omega, time_scale="log")
-    main = [ax for ax in fig.axes if ax.get_ylabel()]
-    assert len(main) == 8
-    first = main[0]
+    assert len(fig.axes) == 8
+    first = fig.axes[0]
     assert first.get_xscale() == "log"
-    measured, desired = first.get_lines()[:2]
+    disturbance, desired, measured = first.get_lines()
     assert measured.get_color() == "black" and measured.get_linestyle() == "-"
     assert desired.get_color() == "red" and desired.get_linestyle() == "-."
+    assert disturbance.get_color() == "green" and disturbance.get_linestyle() == "--"
     np.testing.assert_array_equal(measured.get_ydata(), x[1:, 0])   # t = 0 is off a log axis
-    twins = [ax for ax in fig.axes if not ax.get_ylabel()]
-    assert all(ax.get_lines()[0].get_linestyle() == "--" for ax in twins)
+    np.testing.assert_allclose(disturbance.get_ydata(), omega[1:] / 1.1, rtol=1e-15)  # unit amplitude
 
 
 def test_fig2_fig3_fig4_build():
@@ -116,3 +115,13 @@ def test_bad_inputs_raise_value_errors():
         plotting.plot_components(t, x, x_d, omega, time_scale="loglog")
     with pytest.raises(ValueError, match="one style per"):
         plotting.plot_effort(t, {"a": np.ones(t.size)})
+
+
+def test_transient_time_grid_resolves_both_time_scales():
+    t = plotting.transient_time_grid(10.0, first=1e-6, split=0.1, n_log=400, dt=0.01)
+    assert t[0] == 0.0 and t[1] == 1e-6 and t[-1] == 10.0
+    assert np.all(np.diff(t) > 0)
+    assert t.size == 1 + 400 + 990
+    np.testing.assert_allclose(np.diff(t[401:]), 0.01, rtol=1e-9)
+    with pytest.raises(ValueError):
+        plotting.transient_time_grid(0.05)          # split beyond t1
