@@ -22,6 +22,9 @@ export NUMBA_NUM_THREADS := 1
 export MPLBACKEND := Agg
 export PYTHONHASHSEED := 0
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
+# Publishing: the public repository URL for the launch and repository buttons (see README, "Publishing").
+BOOK_REPOSITORY_URL ?=
+export BOOK_REPOSITORY_URL
 
 .PHONY: help env book test test-unit test-notebooks test-book test-browser notebooks notebook clean distclean
 
@@ -109,7 +112,7 @@ notebooks: $(STAMP)
 notebook: $(STAMP)
 	@test -n "$(NB)" || { echo "usage: make notebook NB=05_experiment"; exit 2; }
 	@cd book && ../$(BIN)/jupyter nbconvert --to notebook --execute --inplace \
-	  --ExecutePreprocessor.timeout=$(CELL_TIMEOUT) "$(basename $(NB)).ipynb"
+	  --ExecutePreprocessor.timeout=$(CELL_TIMEOUT) "$(notdir $(basename $(NB))).ipynb"
 
 clean:
 	rm -rf $(BUILD)
