@@ -91,7 +91,6 @@ def run_error_model(controller, *, zero_initial_error=True, t1=10.0, dt=1e-3, se
 
     ``controller`` is an HInfController, a BaselineController or a Design.
     """
-    from .error import invariant_error
     from .simulation import simulate_error_model
 
     s = section_v() if setup is None else setup
@@ -103,6 +102,7 @@ def _initial_error(controller, s):
     from .error import invariant_error
 
     # the error model of either law is written in the invariant error vec e
+    # (for the baseline, vec e = H-(x_d) C8 vec(x_d - x_m) is a fixed linear map of its error)
     return invariant_error(s.x_init, s.x_d)
 
 
