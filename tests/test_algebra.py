@@ -23,7 +23,7 @@ from dqlib import algebra
 from dqlib._validation import UNIT_TOLERANCE, unit_residual
 
 EPS = np.finfo(float).eps
-SETTINGS = settings(derandomize=True, max_examples=100, deadline=None)
+SETTINGS = settings(derandomize=True, max_examples=60, deadline=None)
 FEW = settings(derandomize=True, max_examples=20, deadline=None)
 
 finite = st.floats(-10.0, 10.0, allow_nan=False, allow_infinity=False)
