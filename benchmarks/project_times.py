@@ -58,7 +58,11 @@ def time_book_build():
         done = subprocess.run([str(jupyter_book), "build", ".", "--config", str(config), "--path-output", tmp,
                                "-W", "-n", "--keep-going"], cwd=ROOT, capture_output=True, text=True)
         elapsed = round(time.perf_counter() - start, 1)
-    return elapsed if done.returncode == 0 else f"failed (exit {done.returncode}) after {elapsed} s"
+    if done.returncode == 0:
+        return elapsed
+    problems = [line for line in (done.stdout + done.stderr).splitlines() if "WARNING" in line or "ERROR" in line]
+    first = f": {problems[0].strip()[:200]}" if problems else ""
+    return f"failed (exit {done.returncode}) after {elapsed} s{first}"
 
 
 def time_robot_run():
