@@ -85,6 +85,7 @@ sphinx:
     - sphinx-mathjax-offline   # bundles MathJax 3 into _static/mathjax: math renders with no network
   local_extensions:
     sphinx_pyrefs: tools/      # links docstring references to re-exported dqlib names (tools/sphinx_pyrefs.py)
+    sphinx_book_assets: tools/ # MathJax on every page: titles with math appear in every page's navigation
   config:
     # Strictness: a notebook that raises fails the build (the default only warns and carries on).
     nb_execution_raise_on_error: true
@@ -96,7 +97,14 @@ sphinx:
     bibtex_reference_style: author_year
     bibtex_default_style: plain
     # MathJax: sphinx-mathjax-offline sets mathjax_path to its bundled copy (_static/mathjax/tex-chtml.js);
-    # no CDN URL anywhere (tests/browser/check_book.py checks every page).
+    # no CDN URL anywhere (tests/browser/check_book.py checks every page, and fails on TeX errors).
+    # Book-wide macros (listed on book/notation.md): \dq{x} is the paper's underlined dual quaternion,
+    # \vecop its vec operator of eq. (1).
+    mathjax3_config:
+      tex:
+        macros:
+          dq: ["\\underline{\\boldsymbol{#1}}", 1]
+          vecop: "\\operatorname{vec}"
     # API reference (book/api.md): numpydoc docstrings through napoleon. Types are shown as text, not as
     # cross-references, because -n (nitpicky) would otherwise fail on `ndarray`, `array_like`, ... for which
     # no offline inventory exists (intersphinx would need the network).

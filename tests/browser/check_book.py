@@ -27,6 +27,7 @@ import base64
 import fcntl
 import json
 import os
+import re
 import select
 import shutil
 import subprocess
@@ -256,8 +257,12 @@ PAGE_PROBE = r"""
   out.math_sources = maths.length;
   out.untypeset = maths.filter(m => !m.querySelector('mjx-container')).map(m => m.textContent.slice(0, 60));
   out.mjx = document.querySelectorAll('mjx-container').length;
+  // TeX errors: MathJax renders them as <mjx-merror>, and an undefined macro (noundefined extension) in red.
+  out.tex_errors = Array.from(document.querySelectorAll('mjx-container')).filter(c =>
+      c.querySelector('mjx-merror, [style*="color: red"], [mathcolor="red"], [data-mjx-error]'))
+    .map(c => (c.parentElement.getAttribute('data-tex') || c.textContent || '').slice(0, 60));
   // Visible prose only: code, MathJax output and scripts are removed before looking for raw TeX.
-  const root = (document.querySelector('main') || document.body).cloneNode(true);
+  const root = (document.querySelector('main') || document.body || document.documentElement).cloneNode(true);
   root.querySelectorAll('pre, code, script, style, mjx-container, .highlight, textarea').forEach(e => e.remove());
   const text = root.textContent;
   const raw = [];
@@ -279,6 +284,9 @@ PAGE_PROBE = r"""
   return out;
 })()
 """
+
+
+REFRESH = re.compile(r'<meta[^>]+http-equiv="refresh"[^>]+url=([^"\';>]+)', re.IGNORECASE)
 
 
 class _ScriptSrc(HTMLParser):
@@ -318,6 +326,12 @@ def check_book(html_dir, screenshots, chromium):
         tab = Page(browser)
         for page in pages:
             rel = page.relative_to(html_dir).as_posix()
+            redirect = REFRESH.search(page.read_text(encoding="utf8"))
+            if redirect:  # e.g. index.html -> book/intro.html: check the target exists, do not render
+                target = (page.parent / redirect.group(1)).resolve()
+                if not target.exists():
+                    problems.append(f"{rel}: redirect to missing {redirect.group(1)}")
+                continue
             tab.goto(page.as_uri())
             info = tab.evaluate(PAGE_PROBE, await_promise=True)
             stats["pages"] += 1
@@ -332,6 +346,8 @@ def check_book(html_dir, screenshots, chromium):
                     problems.append(f"{rel}: MathJax script not bundled: {src}")
             if info["math_sources"] and not info["mathjax_loaded"]:
                 problems.append(f"{rel}: {info['math_sources']} math elements but MathJax did not load")
+            for source in info["tex_errors"][:5]:
+                problems.append(f"{rel}: MathJax could not typeset (TeX error or undefined macro): {source!r}")
             for source in info["untypeset"][:5]:
                 problems.append(f"{rel}: math not typeset by MathJax: {source!r}")
             if info.get("mathjax_error"):
