@@ -91,6 +91,9 @@ sphinx:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true
+    # Markdown that a cell displays (IPython.display.Markdown, e.g. the report's ledger tables) is parsed as
+    # MyST, so tables render; the default, plain CommonMark, has no tables.
+    nb_render_markdown_format: myst
     # Download buttons give the notebook file (.ipynb) rather than showing its JSON: _static/download-ipynb.js
     html_js_files: ["download-ipynb.js"]
     # Citations (sphinxcontrib-bibtex, loaded by Jupyter Book): author-year in the text.
