@@ -158,6 +158,19 @@ def check_claim(claim):
         raise ValueError(f"claim {claim['id']!r}: status {claim['status']!r} needs a note saying why")
 
 
+def _write_atomically(path, text):
+    # A temporary file renamed over the target: a reader never sees half a file.  mkstemp
+    # creates it private (0600); give it the permissions a plain open() would have.
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
+    with os.fdopen(fd, "w") as handle:
+        handle.write(text)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    os.replace(tmp, path)
+
+
 def _compact_lists(text):
     # Lists of numbers on one line: one entry per line makes the file long and its diffs hard to read.
     return re.sub(r"\[\s+([-+0-9.eE,\s]*?|(?:true|false|null)[a-z,\s]*?)\s+\]",
@@ -218,11 +231,7 @@ def record_claims(claims, path=None):
     merged = {c["id"]: c for c in load_claims(path)}
     merged.update({c["id"]: c for c in written})
     text = _compact_lists(json.dumps([merged[k] for k in sorted(merged)], indent=1, ensure_ascii=False)) + "\n"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".claims-", suffix=".json")
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
+    _write_atomically(path, text)
     return written
 
 
@@ -246,10 +255,7 @@ def save_data(name, data, directory=None):
         directory = figures_dir()
     path = Path(directory) / f"{name}.json"
     text = json.dumps({k: _plain(data[k]) for k in sorted(data)}, ensure_ascii=False) + "\n"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{name}-", suffix=".json")
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
+    _write_atomically(path, text)
     return path
 
 
