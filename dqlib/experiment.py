@@ -19,9 +19,16 @@ from .kinematics import SerialManipulator
 from .robots import THETA_DESIRED_DEG, THETA_INIT_DEG, comau_smart_six
 
 __all__ = ["SectionV", "section_v", "CosineDisturbance", "time_grid", "run_error_model", "run_robot_model",
-           "GAMMA", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY"]
+           "GAMMA", "ALPHA", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY"]
 
 GAMMA = 0.002
+
+#: The paper never states alpha (eq. (14) holds "for any alpha > 1").  The book
+#: uses 2.37: the robot-model run of Section V from zero initial error gives
+#: the paper's noise-to-error ratio 0.0013 at alpha = 2.3696 (the root is found
+#: and compared with this value on the attenuation page).  The error model
+#: would need alpha = 1.3515; the authors' 2013 C++ example used 2.
+ALPHA = 2.37
 DISTURBANCE_AMPLITUDE = 1.1
 DISTURBANCE_FREQUENCY = 5.0
 
