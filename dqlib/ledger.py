@@ -327,10 +327,12 @@ def markdown_table(header, rows):
 
 
 def claims_table(claims):
-    """The ledger as Markdown: one table per paper section, then counts per status.
+    """The ledger as Markdown: per paper section a table and its notes, then counts per status.
 
-    Columns: id, quantity, status, paper value, ours, tolerance, model, alpha,
-    note.  Sections are in the paper's order, entries by ``id`` within one.
+    The table has the columns a reader scans (number, quantity, paper value,
+    ours, status); the id, tolerance, model, alpha and note of each entry follow
+    it as a numbered list, so the table stays narrow enough to read on a page.  Sections are in
+    the paper's order, entries by ``id`` within one.
 
     Parameters
     ----------
@@ -342,13 +344,21 @@ def claims_table(claims):
     """
     lines = []
     sections = sorted({c["paper_section"] for c in claims}, key=_section_key)
+    number = 0
     for section in sections:
         rows = sorted((c for c in claims if c["paper_section"] == section), key=lambda c: c["id"])
-        header = ("id", "quantity", "status", "paper", "ours", "tolerance", "model", "alpha", "note")
-        cells = [(c["id"], c["quantity"], c["status"], format_value(c["paper_value"]),
-                  format_value(c["our_value"]), format_value(c["tolerance"], 2),
-                  format_value(c["model"]), format_value(c["alpha"]), c["note"] or "") for c in rows]
+        first = number + 1
+        header = ("#", "quantity", "paper", "ours", "status")
+        cells = [(first + k, c["quantity"], format_value(c["paper_value"]), format_value(c["our_value"]),
+                  c["status"]) for k, c in enumerate(rows)]
         lines += [f"**Section {section}**", "", markdown_table(header, cells)]
+        for c in rows:
+            number += 1
+            details = [f"tolerance {format_value(c['tolerance'], 2)}", f"model {format_value(c['model'])}",
+                       f"alpha {format_value(c['alpha'])}"]
+            note = f": {c['note']}" if c["note"] else ""
+            lines.append(f"{number}. `{c['id']}` ({'; '.join(details)}){note}")
+        lines.append("")
     counts = status_counts(claims)
     lines.append(f"**{len(claims)} entries:** " + ", ".join(f"{n} {s}" for s, n in counts.items()) + ".")
     return "\n".join(lines) + "\n"

@@ -142,7 +142,8 @@ def test_table_groups_by_section_in_paper_order_and_counts():
                claim(id="d", paper_section="V", status="differs", note="a | b")]
     text = ledger.claims_table(entries)
     assert text.index("Section IV-B") < text.index("Section V")
-    assert "a \\| b" in text                       # pipes in notes do not break the table
+    assert "3. `v` (tolerance 0; model —; alpha —)" in text          # numbered across sections, in paper order
+    assert "2. `d` (tolerance 0; model —; alpha —): a | b" in text   # notes follow the table, with details
     assert "3 entries:** 2 reproduced, 1 differs, 0 not stated in the paper." in text
 
 
