@@ -210,10 +210,13 @@ class Page:
         )
 
     def goto(self, url):
-        self.browser.requests[self.session] = []
-        self.browser.events = [e for e in self.browser.events if e.get("sessionId") != self.session]
-        self.call("Page.navigate", {"url": url})
-        self.browser.wait_event("Page.loadEventFired", self.session)
+        # Unload the previous page first: once about:blank has loaded, every request event of the previous
+        # page has been read off the pipe (events arrive in order), so none is counted against this page.
+        for target in ("about:blank", url):
+            self.browser.requests[self.session] = []
+            self.browser.events = [e for e in self.browser.events if e.get("sessionId") != self.session]
+            self.call("Page.navigate", {"url": target})
+            self.browser.wait_event("Page.loadEventFired", self.session)
 
     def evaluate(self, expression, await_promise=False):
         result = self.call(
