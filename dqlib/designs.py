@@ -357,11 +357,14 @@ def are_gain(Bw, gamma, alpha, M):
     alpha = _check_alpha(alpha)
     M = _check_spd(M, "M")
     n = Bw.shape[0]
+    # P M P = alpha I is solved for M / ||M|| and rescaled (P = P_unit / sqrt(||M||)): sigma_hat grows as
+    # 1/gamma^2, and an unscaled r = M^-1 of order 1e-8 costs scipy's Schur method digits.
+    scale = np.linalg.norm(M, 2)
     try:
-        P = solve_continuous_are(np.zeros((n, n)), np.eye(n), alpha * np.eye(n), np.linalg.inv(M))
+        P_unit = solve_continuous_are(np.zeros((n, n)), np.eye(n), alpha * np.eye(n), np.linalg.inv(M / scale))
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(f"the ARE (11) could not be solved: {exc}") from exc
-    P = 0.5 * (P + P.T)
+    P = 0.5 * (P_unit + P_unit.T) / np.sqrt(scale)
     residual = np.abs(P @ M @ P - alpha * np.eye(n)).max() / alpha
     if not residual < 2.0**10 * CHECK_TOLERANCE * np.linalg.cond(M):
         raise ValueError(f"the ARE (11) solution has a large relative residual {residual:.3e}")

@@ -68,6 +68,19 @@ def test_are_solution_matches_closed_form_for_random_M():
     assert d.report["lmi_max_eig"] < 0
 
 
+@pytest.mark.parametrize("gamma", [2e-4, 2e-3, 2e-2])
+def test_are_residual_does_not_grow_with_the_size_of_M(setup, gamma):
+    """sigma_hat grows as 1/gamma^2 (8.7e7 at gamma = 2e-4); the ARE is solved for M/||M|| and rescaled,
+    so P M P = alpha I holds to a few eps relative at every gamma (unscaled, scipy left 4e-9)."""
+    u = setup.Bw[:, 0] / np.linalg.norm(setup.Bw)
+    M = sigma_hat(setup.Bw, gamma) * (np.eye(8) + 3 * np.outer(u, u))
+    d = are_gain(setup.Bw, gamma, 2.0, M)
+    assert d.report["are_residual"] < 64 * EPS
+    lam, V = np.linalg.eigh(M)
+    P_closed = np.sqrt(2.0) * V @ np.diag(lam**-0.5) @ V.T
+    assert np.allclose(d.P, P_closed, rtol=0, atol=64 * EPS * np.abs(P_closed).max())
+
+
 def test_lmi_min_gain_reaches_the_scalar_gain_bound(setup):
     """For one column the smallest largest-eigenvalue of K is ||Bw|| / gamma (docstring)."""
     d = lmi_gain(setup.Bw, setup.gamma)
