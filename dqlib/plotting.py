@@ -14,6 +14,7 @@ positive sample, which shows both at once.
 """
 
 import os
+import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -67,6 +68,21 @@ def figures_dir():
     return path
 
 
+def _save_atomically(fig, path, **options):
+    # Written beside the target and renamed over it, so a reader (or a commit) never sees half a file.
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format=path.suffix[1:], **options)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
 def save_figure(fig, name):
     """Write ``fig`` to ``figures/NAME.png`` (150 dpi) and ``figures/NAME.pdf``.
 
@@ -93,8 +109,8 @@ def save_figure(fig, name):
         raise ValueError(f"figure name must be letters, digits, '-' or '_', got {name!r}")
     out = figures_dir()
     png = out / f"{name}.png"
-    fig.savefig(png, dpi=150, metadata={"Software": f"matplotlib {matplotlib.__version__}"})
-    fig.savefig(out / f"{name}.pdf", metadata={"CreationDate": None, "ModDate": None})
+    _save_atomically(fig, png, dpi=150, metadata={"Software": f"matplotlib {matplotlib.__version__}"})
+    _save_atomically(fig, out / f"{name}.pdf", metadata={"CreationDate": None, "ModDate": None})
     return png
 
 
