@@ -25,7 +25,7 @@ GAMMA = 0.002
 
 #: The paper never states alpha (eq. (14) holds "for any alpha > 1").  The book
 #: uses 2.37: the robot-model run of Section V from zero initial error gives
-#: the paper's noise-to-error ratio 0.0013 at alpha = 2.3696 (the root is found
+#: the paper's noise-to-error ratio 0.0013 at alpha = 2.371 (the root is found
 #: and compared with this value on the attenuation page).  The error model
 #: would need alpha = 1.3515; the authors' 2013 C++ example used 2.
 ALPHA = 2.37
