@@ -84,6 +84,25 @@ test-unit: $(STAMP)
 	$(BIN)/python -m pytest -q -p no:cacheprovider --doctest-modules dqlib
 
 test-notebooks: $(STAMP)
+	@echo; echo "==== nbval: re-execute every notebook in book/ and compare with the stored outputs ===="
+	@$(BIN)/python -m pytest -q -p no:cacheprovider --nbval --nbval-current-env \
+	  --nbval-cell-timeout=$(CELL_TIMEOUT) --nbval-sanitize-with tests/nbval_sanitize.cfg book/
+
+test-book: $(STAMP)
+	@echo; echo "==== strict book build: clean $(BUILD), every notebook executed afresh, -W -n --keep-going ===="
+	@rm -rf $(BUILD)
+	@$(BIN)/python tools/book_config.py $(BUILD)/config/_config.yml --execute force
+	@start=$$(date +%s); \
+	$(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT) && \
+	echo "book built in $$(( $$(date +%s) - start )) s"
+
+test-browser: $(STAMP)
+	@echo; echo "==== headless Chromium over $(BUILD)/html: MathJax typeset, images load, links resolve, no network ===="
+	@$(BIN)/python tests/browser/check_book.py $(BUILD)/html --screenshots $(BUILD)/screenshots
+
+# ---------------------------------------------------------------------------------------------------------
+# Re-execute the stored notebooks in place (top to bottom, one fresh kernel each), as nbval will compare them.
+notebooks: $(STAMP)
 	@$(BIN)/python tools/execute_notebooks.py --timeout $(CELL_TIMEOUT)
 
 notebook: $(STAMP)

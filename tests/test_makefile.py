@@ -1,0 +1,37 @@
+"""`make test` is only as good as its steps: each must run the command the README says it runs.
+
+A step whose recipe went missing makes `make` print "Nothing to be done" and count it as passed (this
+happened once, when an edit swallowed three recipes), so the dry run of each step is checked here.
+"""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+STEPS = {
+    "test-unit": ["pytest", "--doctest-modules dqlib"],
+    "test-notebooks": ["--nbval", "--nbval-sanitize-with tests/nbval_sanitize.cfg", "book/"],
+    "test-book": ["jupyter-book build", "-W -n --keep-going", "--execute force"],
+    "test-browser": ["tests/browser/check_book.py"],
+    "notebooks": ["tools/execute_notebooks.py"],
+}
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+@pytest.mark.parametrize("step", sorted(STEPS))
+def test_each_make_step_runs_its_command(step):
+    # -n prints the recipe without running it; the environment stamp is assumed up to date (-o).
+    out = subprocess.run(["make", "-n", "-o", ".venv/.companion-installed", step], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout
+    for fragment in STEPS[step]:
+        assert fragment in out, f"`make {step}` does not run {fragment!r}; its recipe is:\n{out}"
+
+
+def test_make_test_runs_every_step():
+    text = (ROOT / "Makefile").read_text()
+    line = next(l for l in text.splitlines() if l.startswith("TEST_STEPS :="))
+    assert line.split(":=")[1].split() == ["test-unit", "test-notebooks", "test-book", "test-browser"]
