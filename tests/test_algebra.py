@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import dqlib
+from reference_formulas import rotation_matrix
 from dqlib import algebra
 from dqlib._validation import UNIT_TOLERANCE, unit_residual
 
@@ -45,16 +46,6 @@ def quaternion_product(p, q):
     pw, pv = p[0], p[1:]
     qw, qv = q[0], q[1:]
     return np.concatenate([[pw * qw - pv @ qv], pw * qv + qw * pv + np.cross(pv, qv)])
-
-
-def rotation_matrix(r):
-    """Rotation matrix of a unit quaternion (the textbook formula, independent of dqlib)."""
-    w, x, y, z = r
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 # --- the product and its matrix forms ------------------------------------------------------------

@@ -23,20 +23,12 @@ import numpy as np
 import pytest
 
 import dqlib
+from reference_formulas import rotation_matrix
 from dqlib import PRISMATIC, REVOLUTE, SerialManipulator, dh2dq
 from dqlib.algebra import _mul
 
 EPS = np.finfo(float).eps
 H = 1e-4          # central-difference step: h^2/48 ~ 2e-10 balances 16 n EPS / h ~ 2e-10 for n = 6
-
-
-def rotation_matrix(r):
-    w, x, y, z = r
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def homogeneous(x):
