@@ -20,6 +20,8 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 
+from ._validation import as_array
+
 __all__ = ["STYLES", "COMPONENT_LABELS", "figures_dir", "save_figure", "plot_components",
            "plot_position", "plot_error_norm", "plot_effort", "set_time_axis",
            "transient_time_grid"]
@@ -129,8 +131,15 @@ def _check_time(t):
     return t
 
 
+def _check_vector(value, name, size):
+    value = as_array(value, name, last_dim=size)
+    if value.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got {value.shape}")
+    return value
+
+
 def _check_series(values, t, name, width=None):
-    values = np.asarray(values, dtype=float)
+    values = as_array(values, name)
     if values.ndim == 1:
         values = values[:, None]
     if values.shape[0] != t.size or (width is not None and values.shape[1] != width):
@@ -221,9 +230,7 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     """
     t = _check_time(t)
     x = _check_series(x, t, "x", 8)
-    x_d = np.asarray(x_d, dtype=float)
-    if x_d.shape != (8,):
-        raise ValueError(f"x_d must have shape (8,), got {x_d.shape}")
+    x_d = _check_vector(x_d, "x_d", 8)
     omega = _check_series(omega, t, "omega", 1)[:, 0]
     scale = np.abs(omega).max()
     if scale == 0:
@@ -261,9 +268,7 @@ def plot_position(t, p, p_d, *, time_scale="log"):
     """
     t = _check_time(t)
     p = _check_series(p, t, "p", 3)
-    p_d = np.asarray(p_d, dtype=float)
-    if p_d.shape != (3,):
-        raise ValueError(f"p_d must have shape (3,), got {p_d.shape}")
+    p_d = _check_vector(p_d, "p_d", 3)
     fig, axes = _new_figure(3, 1, (6.0, 5.5), sharex=True, left=0.14, right=0.95, bottom=0.1, top=0.95)
     for i, (ax, name) in enumerate(zip(axes[:, 0], "xyz")):
         keep = set_time_axis(ax, t, time_scale)

@@ -115,6 +115,10 @@ def test_bad_inputs_raise_value_errors():
         plotting.plot_components(t, x, x_d, omega, time_scale="loglog")
     with pytest.raises(ValueError, match="one style per"):
         plotting.plot_effort(t, {"a": np.ones(t.size)})
+    with pytest.raises(ValueError, match="x contains non-finite"):
+        plotting.plot_components(t, np.where(t[:, None] > 0.5, np.nan, x), x_d, omega)
+    with pytest.raises(ValueError, match="x_d must have shape"):
+        plotting.plot_components(t, x, x_d[:7], omega)
 
 
 def test_transient_time_grid_resolves_both_time_scales():
