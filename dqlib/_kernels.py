@@ -1,12 +1,13 @@
 """Compiled inner loops of the dual-quaternion product and the serial-chain kinematics (numba).
 
-These are the only compiled functions in :mod:`dqlib`.  They take C-contiguous
-``float64`` arrays whose shapes :mod:`dqlib.algebra` and :mod:`dqlib.kinematics`
-have already checked, write into output arrays allocated by the caller (cheaper
-than returning new arrays from numba), and return ``True`` when every input
-entry was finite.  Checking finiteness here, while the inputs are read anyway,
-is what keeps a single ``fkm`` + ``pose_jacobian`` call at a few microseconds:
-a NumPy ``isfinite(...).all()`` on a 6-vector alone costs ~3 us.
+These are the only compiled functions in :mod:`dqlib`, kept because they pay:
+the chain (``fkm`` + ``pose_jacobian`` of a 6-joint arm in ~1 us per call and
+~0.4 us per configuration of a batch, against ~50 us in NumPy) and the batched
+product (~0.04 us per item against ~0.8 us for ``H+(a) vec(b)`` in NumPy).
+They take C-contiguous ``float64`` arrays whose shapes and finiteness
+:mod:`dqlib.algebra` and :mod:`dqlib.kinematics` have already checked (with
+NumPy, in :mod:`dqlib._validation`), and write into output arrays allocated by
+the caller (cheaper than returning new arrays from numba).
 
 The NumPy functions of :mod:`dqlib.algebra` are the reference these kernels
 are tested against.
@@ -15,19 +16,7 @@ are tested against.
 import math
 
 import numpy as np
-from numba import njit, types
-
-_VECTOR = types.Array(types.float64, 1, "C")
-_READONLY_VECTOR = types.Array(types.float64, 1, "C", readonly=True)
-
-
-@njit([types.boolean(_VECTOR), types.boolean(_READONLY_VECTOR)], cache=True)
-def all_finite(x):
-    """Whether every entry of the contiguous 1-D float array ``x`` is finite."""
-    for k in range(x.shape[0]):
-        if not math.isfinite(x[k]):
-            return False
-    return True
+from numba import njit
 
 
 @njit(cache=True, inline="always")
@@ -50,26 +39,10 @@ def _dq_mul(a, b, out):
 
 
 @njit(cache=True)
-def dq_mul_one(a, b, out):
-    """``out = a b`` for two ``(8,)`` arrays; ``False`` if an input entry is not finite."""
-    finite = True
-    for k in range(8):
-        if not (math.isfinite(a[k]) and math.isfinite(b[k])):
-            finite = False
-    _dq_mul(a, b, out)
-    return finite
-
-
-@njit(cache=True)
 def dq_mul_many(a, b, out):
-    """``out[i] = a[i] b[i]`` for ``(B, 8)`` arrays; ``False`` if an input entry is not finite."""
-    finite = True
+    """``out[i] = a[i] b[i]`` for ``(B, 8)`` arrays."""
     for i in range(a.shape[0]):
-        for k in range(8):
-            if not (math.isfinite(a[i, k]) and math.isfinite(b[i, k])):
-                finite = False
         _dq_mul(a[i], b[i], out[i])
-    return finite
 
 
 @njit(cache=True, inline="always")
@@ -100,14 +73,11 @@ def _chain(q, dh, model, modified, frames, tmp, x_out, jac_out, with_jacobian):
     # column i of the Jacobian is 0.5 z_i axis_i z_i* x (DQ Robotics'
     # pose_jacobian, written as an adjoint).
     n = q.shape[0]
-    finite = True
     pose = tmp[0]
     work = tmp[1]
     pose[:] = model[n, 0]
     for i in range(n):
         qi = q[i]
-        if not math.isfinite(qi):
-            finite = False
         th = dh[i, 0]
         dd = dh[i, 1]
         if dh[i, 2] != 0.0:
@@ -137,25 +107,22 @@ def _chain(q, dh, model, modified, frames, tmp, x_out, jac_out, with_jacobian):
             _dq_mul(pose, work, zc)
             for k in range(8):
                 jac_out[k, i] = 0.5 * zc[k]
-    return finite
 
 
 @njit(cache=True)
-def chain_one(q, dh, model, modified, x_out, jac_out, with_jacobian):
-    """Pose ``x_out`` (8,) and, if asked, Jacobian ``jac_out`` (8, n) at one ``q`` (n,)."""
-    frames = np.empty((q.shape[0], 8))
-    tmp = np.empty((3, 8))
-    return _chain(q, dh, model, modified, frames, tmp, x_out, jac_out, with_jacobian)
-
-
-@njit(cache=True)
-def chain_many(q, dh, model, modified, x_out, jac_out, with_jacobian):
-    """Poses ``x_out`` (B, 8) and, if asked, Jacobians ``jac_out`` (B, 8, n) at ``q`` (B, n)."""
+def chain_poses(q, dh, model, modified, x_out):
+    """Poses ``x_out`` (B, 8) at configurations ``q`` (B, n)."""
     frames = np.empty((q.shape[1], 8))
     tmp = np.empty((3, 8))
-    finite = True
+    unused = np.empty((8, 1))
     for b in range(q.shape[0]):
-        jac = jac_out[b] if with_jacobian else jac_out[0]
-        if not _chain(q[b], dh, model, modified, frames, tmp, x_out[b], jac, with_jacobian):
-            finite = False
-    return finite
+        _chain(q[b], dh, model, modified, frames, tmp, x_out[b], unused, False)
+
+
+@njit(cache=True)
+def chain_poses_jacobians(q, dh, model, modified, x_out, jac_out):
+    """Poses ``x_out`` (B, 8) and Jacobians ``jac_out`` (B, 8, n) at configurations ``q`` (B, n)."""
+    frames = np.empty((q.shape[1], 8))
+    tmp = np.empty((3, 8))
+    for b in range(q.shape[0]):
+        _chain(q[b], dh, model, modified, frames, tmp, x_out[b], jac_out[b], True)

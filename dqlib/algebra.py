@@ -17,11 +17,13 @@ package calls in inner loops.
 
 import numpy as np
 
-from ._kernels import dq_mul_many, dq_mul_one
+from ._kernels import dq_mul_many
 from ._validation import (
     UNIT_TOLERANCE,
     as_array,
+    as_broadcast_shape,
     as_dual_quaternion,
+    as_positive_scalar,
     as_quaternion,
     as_unit_dual_quaternion,
     unit_residual,
@@ -29,6 +31,7 @@ from ._validation import (
 
 __all__ = [
     "C8",
+    "C8_DIAG",
     "conj",
     "mul",
     "norm",
@@ -87,9 +90,11 @@ _T_PLUS4 = _hamiplus4_basis().reshape(4, 16)
 _T_MINUS4 = _haminus4_basis().reshape(4, 16)
 _T_PLUS8 = _block8(_hamiplus4_basis()).reshape(8, 64)
 _T_MINUS8 = _block8(_haminus4_basis()).reshape(8, 64)
-_C8_DIAG = np.array([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
-_C4_DIAG = _C8_DIAG[:4]
-_SHAPE8 = (8,)
+#: The diagonal of ``C8``, ``(1, -1, -1, -1, 1, -1, -1, -1)``: ``vec(x*) = C8_DIAG * vec(x)``.
+#: The only copy in dqlib (read-only).
+C8_DIAG = np.array([1.0, -1.0, -1.0, -1.0, 1.0, -1.0, -1.0, -1.0])
+C8_DIAG.flags.writeable = False
+_C4_DIAG = C8_DIAG[:4]
 _FLOAT = np.dtype(np.float64)
 
 
@@ -104,7 +109,25 @@ def _haminus8(x):
 
 
 def _mul(a, b):
-    return np.matmul(_hamiplus8(a), b[..., None])[..., 0]
+    # The compiled product (dqlib._kernels.dq_mul_many): 10-20x faster than H+(a) vec(b) in NumPy
+    # on a batch; the NumPy form is the reference in the tests.
+    if a.shape == b.shape:
+        shape = a.shape[:-1]
+    else:
+        shape = np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
+        a, b = np.broadcast_to(a, shape + (8,)), np.broadcast_to(b, shape + (8,))
+    a = np.ascontiguousarray(a, dtype=_FLOAT).reshape(-1, 8)
+    b = np.ascontiguousarray(b, dtype=_FLOAT).reshape(-1, 8)
+    out = np.empty(a.shape)
+    dq_mul_many(a, b, out)
+    return out.reshape(shape + (8,))
+
+
+def _norm(v):
+    # Euclidean norm over the last axis without overflow or underflow (scaled by the largest entry).
+    top = np.max(np.abs(v), axis=-1, keepdims=True)
+    safe = np.where(top > 0, top, 1.0)
+    return (top * np.sqrt(np.sum((v / safe) ** 2, axis=-1, keepdims=True)))[..., 0]
 
 
 def _qmul(a, b):
@@ -113,7 +136,7 @@ def _qmul(a, b):
 
 
 def _conj(x):
-    return x * _C8_DIAG
+    return x * C8_DIAG
 
 
 def _translation(x):
@@ -146,7 +169,7 @@ def C8():
     >>> bool(np.allclose(dqlib.C8() @ x, dqlib.conj(x)))
     True
     """
-    return np.diag(_C8_DIAG)
+    return np.diag(C8_DIAG)
 
 
 def conj(x):
@@ -197,25 +220,10 @@ def mul(a, b):
     >>> dqlib.mul(i, j)[:4]          # i j = k
     array([0., 0., 0., 1.])
     """
-    if (type(a) is np.ndarray and type(b) is np.ndarray and a.shape == _SHAPE8 and b.shape == _SHAPE8
-            and a.dtype == _FLOAT and b.dtype == _FLOAT and a.flags.c_contiguous and b.flags.c_contiguous):
-        # Fast path for one product: the compiled kernel also checks finiteness.
-        out = np.empty(8)
-        if dq_mul_one(a, b, out):
-            return out
     a = as_dual_quaternion(a, "a")
     b = as_dual_quaternion(b, "b")
-    try:
-        shape = np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
-    except ValueError as exc:
-        raise ValueError(
-            f"leading shapes of a {a.shape} and b {b.shape} do not broadcast"
-        ) from exc
-    a = np.ascontiguousarray(np.broadcast_to(a, shape + (8,))).reshape(-1, 8)
-    b = np.ascontiguousarray(np.broadcast_to(b, shape + (8,))).reshape(-1, 8)
-    out = np.empty(a.shape)
-    dq_mul_many(a, b, out)
-    return out.reshape(shape + (8,))
+    as_broadcast_shape([a, b], ["a", "b"], core_dims=1)
+    return _mul(a, b)
 
 
 def norm(x):
@@ -239,12 +247,12 @@ def norm(x):
         On a wrong trailing dimension, non-finite entries, or a zero primary part.
     """
     x = as_dual_quaternion(x, "x")
-    primary_norm = np.linalg.norm(x[..., :4], axis=-1)
+    primary_norm = _norm(x[..., :4])
     if np.any(primary_norm == 0.0):
         raise ValueError("x has a zero primary part; its norm is not a dual number sqrt(x* x)")
     out = np.zeros_like(x)
     out[..., 0] = primary_norm
-    out[..., 4] = np.sum(x[..., :4] * x[..., 4:], axis=-1) / primary_norm
+    out[..., 4] = np.sum((x[..., :4] / primary_norm[..., None]) * x[..., 4:], axis=-1)
     return out
 
 
@@ -379,7 +387,7 @@ def normalize(x):
         On a zero primary part (no rotation can be recovered).
     """
     x = as_dual_quaternion(x, "x")
-    primary_norm = np.linalg.norm(x[..., :4], axis=-1, keepdims=True)
+    primary_norm = _norm(x[..., :4])[..., None]          # scaled: no overflow at |P| ~ 1e200
     if np.any(primary_norm == 0.0):
         raise ValueError("x has a zero primary part and cannot be normalized")
     primary = x[..., :4] / primary_norm
@@ -404,15 +412,10 @@ def quaternion_from_axis_angle(axis, angle):
     """
     axis = as_array(axis, "axis", last_dim=3)
     angle = as_array(angle, "angle", ndim_min=0)
-    length = np.linalg.norm(axis, axis=-1, keepdims=True)
+    length = _norm(axis)[..., None]                      # scaled: no overflow for a huge axis
     if np.any(length == 0.0):
-        raise ValueError("axis must be non-zero")
-    try:
-        shape = np.broadcast_shapes(axis.shape[:-1], angle.shape)
-    except ValueError as exc:
-        raise ValueError(
-            f"leading shapes of axis {axis.shape} and angle {angle.shape} do not broadcast"
-        ) from exc
+        raise ValueError("axis must be non-zero (it gives the direction of the rotation)")
+    shape = as_broadcast_shape([axis[..., 0], angle], ["axis (leading)", "angle"])
     half = np.broadcast_to(0.5 * angle[..., None], shape + (1,))
     vector = np.broadcast_to(np.sin(half) * axis / length, shape + (3,))
     return np.concatenate([np.cos(half), vector], axis=-1)
@@ -445,12 +448,7 @@ def from_rotation_translation(r, p):
             f"r must be a unit quaternion: | |r|^2 - 1 | = {worst:.3e} exceeds "
             f"the tolerance {UNIT_TOLERANCE:.3e}"
         )
-    try:
-        np.broadcast_shapes(r.shape[:-1], p.shape[:-1])
-    except ValueError as exc:
-        raise ValueError(
-            f"leading shapes of r {r.shape} and p {p.shape} do not broadcast"
-        ) from exc
+    as_broadcast_shape([r, p], ["r", "p"], core_dims=1)
     return _from_rotation_translation(r, p)
 
 
@@ -514,8 +512,10 @@ def exp(y):
     if np.any(y[..., 0] != 0.0) or np.any(y[..., 4] != 0.0):
         raise ValueError("y must be a pure dual quaternion: entries 0 and 4 (the real parts) must be zero")
     a = y[..., 1:4]
-    phi_half = np.linalg.norm(a, axis=-1, keepdims=True)
-    r = np.concatenate([np.cos(phi_half), np.sinc(phi_half / np.pi) * a], axis=-1)
+    phi_half = _norm(a)[..., None]                       # scaled: finite for a 1e200 angle
+    # sin|a| / |a| as np.sinc(|a| / pi) near 0; directly (no division of a huge |a| by pi) elsewhere
+    ratio = np.where(phi_half < 1.0, np.sinc(phi_half / np.pi), np.sin(phi_half) / np.where(phi_half < 1.0, 1.0, phi_half))
+    r = np.concatenate([np.cos(phi_half), ratio * a], axis=-1)
     return np.concatenate([r, _qmul(y[..., 4:], r)], axis=-1)
 
 
@@ -535,7 +535,16 @@ def random_unit(rng, size=(), translation_scale=1.0):
     -------
     numpy.ndarray, shape (*size, 8)
     """
-    size = (size,) if np.isscalar(size) else tuple(size)
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
+    try:
+        size = (int(size),) if np.isscalar(size) else tuple(int(k) for k in size)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"size must be an int or a tuple of ints, got {size!r}") from exc
+    if any(k < 0 for k in size):
+        raise ValueError(f"size must not be negative, got {size}")
+    translation_scale = as_positive_scalar(translation_scale, "translation_scale", inclusive=True,
+                                           hint="a standard deviation in metres")
     r = rng.standard_normal(size + (4,))
     r /= np.linalg.norm(r, axis=-1, keepdims=True)
     p = translation_scale * rng.standard_normal(size + (3,))

@@ -223,7 +223,7 @@ def test_bad_input():
         SerialManipulator(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="convention must be 'standard' or 'modified'"):
         SerialManipulator(np.zeros((4, 2)), convention="craig")
-    with pytest.raises(ValueError, match="joint types must be 0"):
+    with pytest.raises(ValueError, match=r"joint types \(row 5 of dh\) must be 0"):
         SerialManipulator(np.vstack([np.zeros((4, 2)), [0, 2]]))
     with pytest.raises(ValueError, match="base must be a unit dual quaternion"):
         SerialManipulator(np.zeros((4, 2)), base=2 * np.eye(8)[0])
