@@ -24,8 +24,10 @@ applied gain is ``K = K' P`` (the theorem's ``K-bar``).
 *Corollary 1.*  With ``M = sigma I`` the proof solves ``sigma P P = alpha^2 I``
 (``alpha`` squared, not the ``alpha I`` of Theorem 2), so ``P = alpha /
 sqrt(sigma) I`` and eq. (15).  Eq. (14) as printed is this ``alpha^2``
-version: ``closed_form_gain(Bw, gamma, alpha)`` equals
-``are_gain(Bw, gamma, alpha**2, sigma_hat I)``.  The "norm" minimised over
+version.  To keep one meaning per name, :func:`are_gain` calls Theorem 2's
+scalar ``c_are`` (``C_ARE = c_are I``) and :func:`closed_form_gain` calls
+Corollary 1's ``alpha`` (it enters the gain linearly):
+``closed_form_gain(Bw, gamma, alpha).K == are_gain(Bw, gamma, alpha**2, sigma_hat I).K``.  The "norm" minimised over
 ``sigma`` is the Frobenius norm (the paper writes ``||.||_2`` and says
 Frobenius); the intermediate trace line prints ``sigma^2 I / gamma^2`` where
 ``sigma^2 I`` is meant, and the final formula is right.
@@ -35,146 +37,239 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import as_array
+from ._validation import as_disturbance_matrix, as_positive_scalar, check_shape
 
-__all__ = ["Design", "lmi_gain", "are_gain", "closed_form_gain", "sigma_hat", "closed_form_gain_norm",
-           "verify_lmi"]
+__all__ = ["Certificate", "Design", "lmi_gain", "are_gain", "closed_form_gain", "sigma_hat",
+           "closed_form_gain_norm", "lmi_matrix", "verify_lmi", "CHECK_TOLERANCE"]
 
 #: Relative tolerance of the independent checks of a returned certificate:
 #: eigenvalues are computed to about ``n eps ||A||``; ``2**10 eps`` leaves room
 #: for the 9 x 9 LMI matrix and for the ARE residual of scipy's Schur method.
 CHECK_TOLERANCE = 2.0**10 * np.finfo(float).eps
 
+#: Tightest relative accuracy accepted for :func:`lmi_gain`'s bisection: the
+#: interior-point solver meets its constraints to about 1e-8, so a tighter
+#: bisection would only chase solver noise (and ``rel_tol`` below about 1e-16
+#: would never terminate in floating point).
+MIN_REL_TOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Certificate:
+    """The variables of LMI (9) that certify a design, and their margins.
+
+    Attributes
+    ----------
+    P : numpy.ndarray, shape (8, 8)
+        ``P = P^T > 0``, the Lyapunov matrix of eq. (10).
+    G : numpy.ndarray, shape (8, 8)
+        ``G = G^T > 0`` with ``G = P K`` (the applied gain is ``K = P^-1 G``).
+    lmi_max_eig : float
+        Largest eigenvalue of the scaled LMI matrix ``diag(I, I/gamma) (9)
+        diag(I, I/gamma)`` (< 0; same sign as (9), well conditioned for any
+        ``gamma``).
+    P_min_eig : float
+        Smallest eigenvalue of ``P`` (> 0).
+    G_min_eig : float
+        Smallest eigenvalue of ``G`` (> 0).
+    schur_max_eig : float or None
+        Largest eigenvalue of the well-scaled Schur complement on which
+        :func:`verify_lmi` decides (< 0).
+    """
+
+    P: np.ndarray
+    G: np.ndarray
+    lmi_max_eig: float
+    P_min_eig: float
+    G_min_eig: float
+    schur_max_eig: float = None
+
 
 @dataclass(frozen=True, eq=False)
 class Design:
     """A gain ``K`` for the law ``theta' = N^+ K vec e`` and its certificate.
+
+    Every design function returns this type with the same fields; what is not
+    defined for a design is ``None``.
 
     Attributes
     ----------
     name : str
         ``"Theorem 1 (LMI)"``, ``"Theorem 2 (ARE)"`` or ``"Corollary 1"``.
     K : numpy.ndarray, shape (8, 8)
-        The ``R^8`` gain.
+        The ``R^8`` gain (``K-bar`` of Theorem 2 and Corollary 1).
     gamma : float
-        The prescribed attenuation level.
+        The prescribed attenuation level of Definition 1.
+    certificate : Certificate
+        ``P``, ``G = P K`` and the margins of LMI (9), checked by
+        :func:`verify_lmi`.
+    info : dict
+        ``solver``, ``status`` and ``objective`` (always), and the solver's
+        extras under ``info["extras"]``.
     alpha : float or None
-        The scalar ``alpha > 1`` of Theorem 2 / Corollary 1.
-    P, G : numpy.ndarray, shape (8, 8)
-        The certificate of LMI (9): ``K = P^-1 G``.
+        Corollary 1's ``alpha > 1`` (enters eq. (14) linearly).
+    c_are : float or None
+        The scalar of ``C_ARE = c_are I`` in the ARE (11), ``> 1`` (Theorem 2;
+        ``alpha**2`` for Corollary 1).
     M : numpy.ndarray or None
         Theorem 2's positive definite ``M`` (``sigma I`` for Corollary 1).
     sigma : float or None
         Corollary 1's ``sigma_hat``.
-    report : dict
-        Solver status and the margins of the independently verified conditions:
-        ``lmi_max_eig`` (largest eigenvalue of the matrix of (9), < 0),
-        ``P_min_eig``, ``G_min_eig`` (> 0), ...
     """
 
     name: str
     K: np.ndarray
     gamma: float
+    certificate: Certificate
+    info: dict = field(default_factory=dict)
     alpha: float = None
-    P: np.ndarray = None
-    G: np.ndarray = None
+    c_are: float = None
     M: np.ndarray = None
     sigma: float = None
-    report: dict = field(default_factory=dict)
+
+    @property
+    def spectral_norm(self):
+        """``||K||_2``, the largest singular value of ``K``."""
+        return float(np.linalg.norm(self.K, 2))
+
+    @property
+    def frobenius_norm(self):
+        """``||K||_F``, the norm Corollary 1 minimises over ``M = sigma I``."""
+        return float(np.linalg.norm(self.K))
+
+
+def _info(solver, status, objective, **extras):
+    return {"solver": solver, "status": status, "objective": objective, "extras": extras}
 
 
 # --- input checks --------------------------------------------------------------
 
 def _check_bw(Bw):
-    Bw = as_array(Bw, "Bw")
-    if Bw.ndim == 1:
-        Bw = Bw[:, None]
-    if Bw.ndim != 2 or Bw.shape[0] != 8 or Bw.shape[1] < 1:
-        raise ValueError(f"Bw must have shape (8,) or (8, m), got {Bw.shape}")
+    Bw = as_disturbance_matrix(Bw, "Bw")
     if not np.any(Bw):
-        raise ValueError("Bw is zero: there is no disturbance to attenuate")
+        raise ValueError("Bw is zero: there is no disturbance to attenuate (pass the B_w = H-(x_d) C8 B of eq. (8))")
     return Bw
 
 
 def _check_gamma(gamma):
-    gamma = float(as_array(gamma, "gamma", ndim_min=0))
-    if not gamma > 0:
-        raise ValueError(f"gamma must be > 0, got {gamma}")
-    return gamma
-
-
-def _check_alpha(alpha):
-    alpha = float(as_array(alpha, "alpha", ndim_min=0))
-    if not alpha > 1:
-        raise ValueError(f"alpha must be > 1 (Theorem 2 needs C_ARE = alpha I > I), got {alpha}")
-    return alpha
+    return as_positive_scalar(gamma, "gamma", hint="the H-infinity level of Definition 1")
 
 
 def _check_spd(M, name, n=8):
-    M = as_array(M, name, ndim_min=2)
-    if M.shape != (n, n):
-        raise ValueError(f"{name} must have shape ({n}, {n}), got {M.shape}")
-    if not np.allclose(M, M.T, rtol=0, atol=CHECK_TOLERANCE * np.abs(M).max()):
+    M = check_shape(M, name, (n, n))
+    size = np.abs(M).max()
+    if not np.allclose(M, M.T, rtol=0, atol=CHECK_TOLERANCE * size):
         raise ValueError(f"{name} must be symmetric")
     M = 0.5 * (M + M.T)
     low = np.linalg.eigvalsh(M)[0]
-    if not low > CHECK_TOLERANCE * np.abs(M).max():
+    if not low > CHECK_TOLERANCE * size:
         raise ValueError(f"{name} must be positive definite; its smallest eigenvalue is {low:.3e}")
     return M
+
+
+def _check_certificate_matrix(X, name):
+    X = check_shape(X, name, (8, 8))
+    size = np.abs(X).max()
+    if size == 0:
+        raise ValueError(f"{name} is zero; it must be positive definite")
+    sym = np.abs(X - X.T).max() / size
+    if sym > CHECK_TOLERANCE:
+        raise ValueError(f"{name} must be symmetric (relative asymmetry {sym:.3e})")
+    return 0.5 * (X + X.T)
 
 
 # --- the certificate -------------------------------------------------------------
 
 def lmi_matrix(P, G, Bw, gamma):
-    """The matrix of LMI (9): ``[[I - 2G, -P B_w], [-B_w^T P, -gamma^2 I]]``."""
+    """The matrix of LMI (9): ``[[I - 2G, -P B_w], [-B_w^T P, -gamma^2 I]]``.
+
+    Parameters
+    ----------
+    P : numpy.ndarray, shape (8, 8)
+        Symmetric ``P``.
+    G : numpy.ndarray, shape (8, 8)
+        Symmetric ``G``.
+    Bw : numpy.ndarray, shape (8, m)
+        Disturbance matrix of eq. (8).
+    gamma : float
+        The H-infinity level.
+
+    Returns
+    -------
+    numpy.ndarray, shape (8 + m, 8 + m)
+    """
     n, m = Bw.shape
     return np.block([[np.eye(n) - 2 * G, -P @ Bw], [-(P @ Bw).T, -gamma**2 * np.eye(m)]])
 
 
 def verify_lmi(P, G, Bw, gamma):
-    """Check Theorem 1's conditions with numpy eigenvalues, independently of any solver.
+    """Check Theorem 1's conditions with NumPy eigenvalues, independently of any solver.
 
     Conditions: ``P = P^T > 0``, ``G = G^T > 0`` and the matrix of (9) ``< 0``.
-    The LMI is also checked in the scaled form ``diag(I, I/gamma) (9)
-    diag(I, I/gamma)`` (same sign, better conditioned when ``gamma`` is small).
+
+    How the LMI is decided.  The ``-gamma^2 I`` block of (9) falls below the
+    rounding error of the other blocks for small ``gamma`` and, for large
+    ``G`` (a large ``alpha`` or ``c_are``), so does the LMI's margin: the sign
+    of the largest eigenvalue of (9) itself, or of its scaled form, is then
+    decided by round-off.  (9) is instead decided on a well-scaled equivalent:
+    by the Schur complement (9) holds iff ``S = I - 2G + P B_w B_w^T P /
+    gamma^2 < 0``, and, congruent with ``G^-1/2``, iff
+
+    .. math::
+
+        T = G^{-1} - 2 I + W W^T < 0, \\qquad W = G^{-1/2} P B_w / \\gamma,
+
+    whose entries are of order one whenever the design is (for Theorem 2,
+    ``T`` has eigenvalues in ``(-2, 0)`` plus ``G^-1`` terms).  ``T`` must be
+    negative by more than :data:`CHECK_TOLERANCE` times its norm.  The
+    certificate also reports the largest eigenvalue of the scaled LMI
+    ``diag(I, I/gamma) (9) diag(I, I/gamma) = [[I - 2G, -P B_w / gamma], [.,
+    -I]]`` (same sign as (9)).
+
+    Parameters
+    ----------
+    P : array_like, shape (8, 8)
+        Candidate ``P``.
+    G : array_like, shape (8, 8)
+        Candidate ``G``.
+    Bw : array_like, shape (8,) or (8, m)
+        Disturbance matrix of eq. (8).
+    gamma : float
+        The H-infinity level, > 0.
 
     Returns
     -------
-    dict
-        ``P_min_eig``, ``G_min_eig``, ``lmi_max_eig``, ``lmi_scaled_max_eig``,
-        ``symmetry_error``.
+    Certificate
 
     Raises
     ------
     ValueError
-        If any condition fails (beyond the rounding tolerance
-        :data:`CHECK_TOLERANCE` relative to the matrices' size).
+        If any condition fails, or on bad input.
     """
     Bw = _check_bw(Bw)
     gamma = _check_gamma(gamma)
-    sym = max(np.abs(P - P.T).max() / np.abs(P).max(), np.abs(G - G.T).max() / np.abs(G).max())
-    if sym > CHECK_TOLERANCE:
-        raise ValueError(f"P and G must be symmetric (relative asymmetry {sym:.3e})")
-    Ps, Gs = 0.5 * (P + P.T), 0.5 * (G + G.T)
-    L = lmi_matrix(Ps, Gs, Bw, gamma)
-    scale = np.ones(L.shape[0])
-    scale[8:] = 1.0 / gamma
-    Ls = L * scale[:, None] * scale[None, :]
-    report = {
-        "P_min_eig": float(np.linalg.eigvalsh(Ps)[0]),
-        "G_min_eig": float(np.linalg.eigvalsh(Gs)[0]),
-        "lmi_max_eig": float(np.linalg.eigvalsh(L)[-1]),
-        "lmi_scaled_max_eig": float(np.linalg.eigvalsh(Ls)[-1]),
-        "symmetry_error": float(sym),
-    }
-    if not report["P_min_eig"] > 0:
-        raise ValueError(f"P is not positive definite (smallest eigenvalue {report['P_min_eig']:.3e})")
-    if not report["G_min_eig"] > 0:
-        raise ValueError(f"G is not positive definite (smallest eigenvalue {report['G_min_eig']:.3e})")
-    if not (report["lmi_max_eig"] < 0 and report["lmi_scaled_max_eig"] < 0):
-        raise ValueError("LMI (9) does not hold: the largest eigenvalue of its matrix is "
-                         f"{report['lmi_max_eig']:.3e} (scaled: {report['lmi_scaled_max_eig']:.3e})")
-    return report
+    P = _check_certificate_matrix(P, "P")
+    G = _check_certificate_matrix(G, "G")
+    n, m = Bw.shape
+    p_min = float(np.linalg.eigvalsh(P)[0])
+    g_eig, g_vec = np.linalg.eigh(G)
+    if not p_min > CHECK_TOLERANCE * np.abs(P).max():
+        raise ValueError(f"P is not positive definite (smallest eigenvalue {p_min:.3e})")
+    if not g_eig[0] > CHECK_TOLERANCE * np.abs(G).max():
+        raise ValueError(f"G is not positive definite (smallest eigenvalue {g_eig[0]:.3e})")
+    g_inv_sqrt = (g_vec / np.sqrt(g_eig)) @ g_vec.T
+    W = g_inv_sqrt @ (P @ Bw) / gamma
+    T = (g_vec / g_eig) @ g_vec.T - 2.0 * np.eye(n) + W @ W.T
+    T = 0.5 * (T + T.T)
+    t_max = float(np.linalg.eigvalsh(T)[-1])
+    resolution = CHECK_TOLERANCE * np.linalg.norm(T, 2)
+    Ls = np.block([[np.eye(n) - 2 * G, -P @ Bw / gamma], [-(P @ Bw).T / gamma, -np.eye(m)]])
+    lmi_max = float(np.linalg.eigvalsh(Ls)[-1])
+    if not t_max < -resolution:
+        raise ValueError("LMI (9) does not hold: its Schur complement, scaled by G^-1/2, has the largest "
+                         f"eigenvalue {t_max:.3e} (it must be below -{resolution:.1e}, the rounding resolution)")
+    return Certificate(P=P, G=G, lmi_max_eig=lmi_max, P_min_eig=p_min, G_min_eig=float(g_eig[0]),
+                       schur_max_eig=t_max)
 
 
 # --- Theorem 1 --------------------------------------------------------------------
@@ -230,7 +325,10 @@ class _ScaledLMI:
         return float(self.s.value), scale * Q, G, self.problem.status
 
 
-def lmi_gain(Bw, gamma, *, objective="min_gain_norm", margin=1e-6, rel_tol=1e-4, solver="CLARABEL"):
+_OBJECTIVES = ("min_eigenvalue_bound", "feasibility")
+
+
+def lmi_gain(Bw, gamma, *, objective="min_eigenvalue_bound", margin=1e-6, rel_tol=1e-4, solver="CLARABEL"):
     """Theorem 1: solve LMI (9) for ``P, G > 0`` and return ``K = P^-1 G``.
 
     The LMI is solved in the congruent form ``diag(I, I/gamma) (9)
@@ -240,62 +338,88 @@ def lmi_gain(Bw, gamma, *, objective="min_gain_norm", margin=1e-6, rel_tol=1e-4,
     strict.
 
     Objective.  The LMI has a cone of solutions and their gains range from
-    barely sufficient to arbitrarily large.  ``"min_gain_norm"`` returns the
-    smallest ``t`` (to relative accuracy ``rel_tol``) for which (9) and
-    ``G <= t P`` are feasible: ``G <= t P`` says that every eigenvalue of
+    barely sufficient to arbitrarily large.  ``"min_eigenvalue_bound"``
+    returns the smallest ``t`` (to relative accuracy ``rel_tol``) for which (9)
+    and ``G <= t P`` are feasible: ``G <= t P`` says that every eigenvalue of
     ``K = P^-1 G`` (which is similar to ``P^-1/2 G P^-1/2``, so has real
-    positive eigenvalues) is at most ``t``.  This generalized-eigenvalue
-    problem is quasi-convex and is solved by bisection on ``t``, one convex
-    feasibility problem per step.  Minimising ``||P^-1 G||_2`` directly is not
-    convex; minimising ``||G||`` with ``P`` normalised (``P >= I``) is, but it
-    is not scale invariant (it pins ``P`` at the wrong scale and returns gains
-    of order ``B_w^T B_w / gamma^2``).  For a single disturbance column the
-    infimum is ``t* = ||B_w|| / gamma`` (``K -> t* I``: the DC gain
-    ``||K^-1 B_w||`` must not exceed ``gamma``, so no gain with all
-    eigenvalues below ``||B_w|| / gamma`` can work for ``K = kI``), which the
-    tests check.  ``"feasibility"`` returns the solver's first feasible point
-    of (9), the theorem as stated.
+    positive eigenvalues) is at most ``t``.  It minimises a bound on ``K``'s
+    eigenvalues, not a norm of ``K`` (the name says so).  This
+    generalized-eigenvalue problem is quasi-convex and is solved by bisection
+    on ``t``, one convex feasibility problem per step.  Minimising
+    ``||P^-1 G||_2`` directly is not convex; minimising ``||G||`` with ``P``
+    normalised (``P >= I``) is, but it is not scale invariant (it pins ``P``
+    at the wrong scale and returns gains of order ``B_w^T B_w / gamma^2``).
+    For a single disturbance column the infimum is ``t* = ||B_w|| / gamma``
+    (``K -> t* I``: the DC gain ``||K^-1 B_w||`` must not exceed ``gamma``, so
+    no gain with all eigenvalues below ``||B_w|| / gamma`` can work for
+    ``K = kI``), which the tests check.  ``"feasibility"`` returns the
+    solver's first feasible point of (9), the theorem as stated.
 
     Parameters
     ----------
-    Bw : array_like, shape (8, m)
+    Bw : array_like, shape (8,) or (8, m)
+        Disturbance matrix ``B_w = H-(x_d) C8 B`` of eq. (8).
     gamma : float
-        Prescribed H-infinity level, > 0.
-    objective : {"min_gain_norm", "feasibility"}
-    margin : float
-        Strictness margin of every inequality (on the scaled LMI).
-    rel_tol : float
-        Relative accuracy of the bisection on ``t``.
-    solver : str
-        cvxpy solver; CLARABEL (interior point, accurate) by default.
+        Prescribed H-infinity level of Definition 1, > 0.
+    objective : {"min_eigenvalue_bound", "feasibility"}
+        What to return among the feasible points (see above).
+    margin : float, optional
+        Strictness margin of every inequality (on the scaled LMI), > 0.
+    rel_tol : float, optional
+        Relative accuracy of the bisection on ``t``, in ``[1e-9, 1)``
+        (:data:`MIN_REL_TOL`: the solver is accurate to about 1e-8).
+    solver : str, optional
+        An installed cvxpy solver; CLARABEL (interior point, accurate) by
+        default.
 
     Returns
     -------
     Design
-        ``report`` holds the solver status, the bisection bound ``t``,
-        ``largest_eigenvalue_K``, ``gain_norm`` (spectral norm of ``K``) and the
-        margins of :func:`verify_lmi`.
+        ``certificate`` from :func:`verify_lmi`; ``info["extras"]`` holds
+        ``margin``, ``solver_margin`` (the solver's common margin ``s``), and
+        for ``"min_eigenvalue_bound"`` the bound ``t``, ``bisection_steps`` and
+        ``largest_eigenvalue_K``.
 
     Raises
     ------
     ValueError
-        On bad input, an infeasible LMI, or a solution that fails the
-        independent check.
+        On bad input (a non-positive, non-finite or vector ``gamma``, ``Bw``
+        of the wrong shape or zero, ``rel_tol`` outside ``[1e-9, 1)``, an
+        unknown ``objective`` or ``solver``), an infeasible LMI, or a solution
+        that fails the independent check.
+
+    Examples
+    --------
+    >>> import numpy as np, dqlib
+    >>> Bw = np.eye(8)[:, :1]
+    >>> d = dqlib.lmi_gain(Bw, 0.1, rel_tol=1e-3)
+    >>> bool(10.0 <= np.max(np.linalg.eigvals(d.K).real) <= 10.0 * (1 + 2e-3))  # t* = ||Bw|| / gamma
+    True
     """
+    import cvxpy as cp
+
     Bw = _check_bw(Bw)
     gamma = _check_gamma(gamma)
-    margin = float(margin)
-    if not margin > 0:
-        raise ValueError(f"margin must be > 0, got {margin}")
-    if objective not in ("min_gain_norm", "feasibility"):
-        raise ValueError(f"objective must be 'min_gain_norm' or 'feasibility', got {objective!r}")
+    margin = as_positive_scalar(margin, "margin", hint="the strictness margin of the scaled LMI")
+    rel_tol = as_positive_scalar(rel_tol, "rel_tol", hint="relative accuracy of the bisection")
+    if not MIN_REL_TOL <= rel_tol < 1:
+        raise ValueError(f"rel_tol must be in [{MIN_REL_TOL:g}, 1), got {rel_tol:g}: the bisection stops at a "
+                         "relative width rel_tol, and the solver meets its constraints to about 1e-8")
+    if objective == "min_gain_norm":
+        raise ValueError("objective 'min_gain_norm' is now called 'min_eigenvalue_bound' (it minimises a bound "
+                         "on the eigenvalues of K, not a norm)")
+    if objective not in _OBJECTIVES:
+        raise ValueError(f"objective must be one of {_OBJECTIVES}, got {objective!r}")
+    if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
+        raise ValueError(f"solver must be the name of an installed cvxpy solver {cp.installed_solvers()}, "
+                         f"got {solver!r}")
+    solver = solver.upper()
 
-    report = {"solver": solver, "objective": objective, "margin": margin}
     if objective == "feasibility":
         s, P, G, status = _ScaledLMI(Bw, gamma, False, solver).solve()
         if not s >= margin:
             raise ValueError(f"LMI (9) is infeasible: the best margin is {s:.3e} < {margin:.3e}")
-        report.update(status=status, solver_margin=s)
+        extras = dict(margin=margin, solver_margin=s)
     else:
         lmi = _ScaledLMI(Bw, gamma, True, solver)
         upper = 4.0                    # tau = 4: K = 4 ||Bw|| / gamma I is feasible with margin
@@ -303,7 +427,8 @@ def lmi_gain(Bw, gamma, *, objective="min_gain_norm", margin=1e-6, rel_tol=1e-4,
         if not best[0] >= margin:
             raise ValueError(f"LMI (9) is infeasible: the best margin is {best[0]:.3e} < {margin:.3e}")
         lower, steps = 0.0, 0
-        while upper - lower > rel_tol * upper:
+        max_steps = int(np.ceil(np.log2(1.0 / rel_tol))) + 2    # the width halves each step
+        while upper - lower > rel_tol * upper and steps < max_steps:
             mid = 0.5 * (lower + upper)
             trial = lmi.solve(mid)
             if trial[0] >= margin:
@@ -312,69 +437,89 @@ def lmi_gain(Bw, gamma, *, objective="min_gain_norm", margin=1e-6, rel_tol=1e-4,
                 lower = mid
             steps += 1
         s, P, G, status = best
-        report.update(status=status, solver_margin=s, t=upper * lmi.beta / gamma, bisection_steps=steps)
-    report.update(verify_lmi(P, G, Bw, gamma))
+        extras = dict(margin=margin, solver_margin=s, t=upper * lmi.beta / gamma, bisection_steps=steps)
+    certificate = verify_lmi(P, G, Bw, gamma)
     K = np.linalg.solve(P, G)
-    report["largest_eigenvalue_K"] = float(np.max(np.linalg.eigvals(K).real))
-    report["gain_norm"] = float(np.linalg.norm(K, 2))
-    return Design(name="Theorem 1 (LMI)", K=K, gamma=gamma, P=P, G=G, report=report)
+    extras["largest_eigenvalue_K"] = float(np.max(np.linalg.eigvals(K).real))
+    return Design(name="Theorem 1 (LMI)", K=K, gamma=gamma, certificate=certificate,
+                  info=_info(solver, status, objective, **extras))
 
 
-# --- Theorem 2 --------------------------------------------------------------------
+# --- Theorem 2 ---------------------------------------------------------------------
 
-def are_gain(Bw, gamma, alpha, M):
+def are_gain(Bw, gamma, c_are, M):
     """Theorem 2: ``K = (B_w B_w^T / gamma^2 + M) P / 2`` with ``P`` from the ARE (11).
 
-    The ARE ``A^T P + P A - P M P + C = 0`` with ``A = 0`` and ``C = alpha I``
-    is ``P M P = alpha I``; it is solved with
+    The ARE ``A^T P + P A - P M P + C_ARE = 0`` with ``A_ARE = 0`` and
+    ``C_ARE = c_are I`` is ``P M P = c_are I``; it is solved with
     :func:`scipy.linalg.solve_continuous_are` (``a = 0``, ``b = I``,
-    ``r = M^-1``, ``q = alpha I``), its residual checked, and the certificate
-    ``G = P K`` checked against LMI (9) by :func:`verify_lmi`.  (The unique
-    positive definite solution is ``sqrt(alpha) M^-1/2``.)
+    ``r = M^-1``, ``q = c_are I``), for ``M / ||M||`` and rescaled, its
+    residual checked, and the certificate ``G = P K`` checked against LMI (9)
+    by :func:`verify_lmi`.  (The unique positive definite solution is
+    ``sqrt(c_are) M^-1/2``.)  The gain is eq. (12) times ``P``.
+
+    The paper calls this scalar ``alpha``; it is named ``c_are`` here because
+    Corollary 1's ``alpha`` is its square root:
+    ``closed_form_gain(Bw, gamma, alpha)`` equals
+    ``are_gain(Bw, gamma, alpha**2, sigma_hat(Bw, gamma) * I)``.
 
     Parameters
     ----------
-    Bw : array_like, shape (8, m)
-    gamma : float, > 0
-    alpha : float, > 1
-    M : array_like, shape (8, 8), symmetric positive definite
+    Bw : array_like, shape (8,) or (8, m)
+        Disturbance matrix ``B_w = H-(x_d) C8 B`` of eq. (8).
+    gamma : float
+        Prescribed H-infinity level, > 0.
+    c_are : float
+        ``C_ARE = c_are I``; Theorem 2 needs ``C_ARE > I``, so ``c_are > 1``.
+    M : array_like, shape (8, 8)
+        Symmetric positive definite matrix of eq. (12).
 
     Returns
     -------
     Design
-        ``report`` holds ``are_residual`` (relative), and the LMI margins.
+        With ``c_are`` and ``M`` set; ``info["extras"]["are_residual"]`` is
+        the relative residual of ``P M P = c_are I``.
 
     Raises
     ------
     ValueError
-        On bad input (``gamma <= 0``, ``alpha <= 1``, ``M`` not SPD, wrong
-        shapes) or a failed check.
+        On bad input (``gamma <= 0``, ``c_are <= 1``, ``M`` not symmetric
+        positive definite, wrong shapes, non-finite values) or a failed check.
+
+    Examples
+    --------
+    >>> import numpy as np, dqlib
+    >>> d = dqlib.are_gain(np.eye(8)[:, :1], 0.1, 4.0, np.eye(8))
+    >>> bool(np.allclose(d.certificate.P, 2.0 * np.eye(8)))   # sqrt(c_are) M^-1/2
+    True
     """
     from scipy.linalg import solve_continuous_are
 
     Bw = _check_bw(Bw)
     gamma = _check_gamma(gamma)
-    alpha = _check_alpha(alpha)
+    c_are = as_positive_scalar(c_are, "c_are", lower=1.0, hint="Theorem 2 needs C_ARE = c_are I > I")
     M = _check_spd(M, "M")
     n = Bw.shape[0]
-    # P M P = alpha I is solved for M / ||M|| and rescaled (P = P_unit / sqrt(||M||)): sigma_hat grows as
-    # 1/gamma^2, and an unscaled r = M^-1 of order 1e-8 costs scipy's Schur method digits.
+    # P M P = c I is solved for M / ||M|| and rescaled (P = P_unit / sqrt(||M||)): sigma_hat grows as
+    # 1/gamma^2, and an unscaled r = M^-1 of order 1e-8 costs scipy's Schur method digits.  Likewise for
+    # c / ||c||: P = sqrt(c) P_1.
     scale = np.linalg.norm(M, 2)
     try:
-        P_unit = solve_continuous_are(np.zeros((n, n)), np.eye(n), alpha * np.eye(n), np.linalg.inv(M / scale))
+        P_unit = solve_continuous_are(np.zeros((n, n)), np.eye(n), np.eye(n), np.linalg.inv(M / scale))
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(f"the ARE (11) could not be solved: {exc}") from exc
-    P = 0.5 * (P_unit + P_unit.T) / np.sqrt(scale)
-    residual = np.abs(P @ M @ P - alpha * np.eye(n)).max() / alpha
+    P = np.sqrt(c_are) * 0.5 * (P_unit + P_unit.T) / np.sqrt(scale)
+    residual = float(np.abs(P @ M @ P - c_are * np.eye(n)).max() / c_are)
     if not residual < 2.0**10 * CHECK_TOLERANCE * np.linalg.cond(M):
         raise ValueError(f"the ARE (11) solution has a large relative residual {residual:.3e}")
     K_prime = 0.5 * (Bw @ Bw.T / gamma**2 + M)           # eq. (12)
     K = K_prime @ P
     G = P @ K_prime @ P
-    report = {"solver": "scipy.linalg.solve_continuous_are", "are_residual": float(residual)}
-    report.update(verify_lmi(P, G, Bw, gamma))
-    report["gain_norm"] = float(np.linalg.norm(K, 2))
-    return Design(name="Theorem 2 (ARE)", K=K, gamma=gamma, alpha=alpha, P=P, G=G, M=M, report=report)
+    certificate = verify_lmi(P, G, Bw, gamma)
+    return Design(name="Theorem 2 (ARE)", K=K, gamma=gamma, certificate=certificate,
+                  info=_info("scipy.linalg.solve_continuous_are", "solved",
+                             "none (Theorem 2: any M > 0 gives a design)", are_residual=residual),
+                  c_are=c_are, M=M)
 
 
 # --- Corollary 1 ------------------------------------------------------------------
@@ -386,10 +531,25 @@ def sigma_hat(Bw, gamma):
     disturbance columns (``m > 1``) the same minimisation gives
     ``||B_w^T B_w||_F / (sqrt(8) gamma^2)``, which is what is returned (it
     reduces to the paper's formula for ``m = 1``).
+
+    Parameters
+    ----------
+    Bw : array_like, shape (8,) or (8, m)
+        Disturbance matrix of eq. (8).
+    gamma : float
+        Prescribed H-infinity level, > 0.
+
+    Returns
+    -------
+    float
     """
     Bw = _check_bw(Bw)
     gamma = _check_gamma(gamma)
     return float(np.linalg.norm(Bw.T @ Bw) / (np.sqrt(8.0) * gamma**2))
+
+
+def _check_alpha(alpha):
+    return as_positive_scalar(alpha, "alpha", lower=1.0, hint="Corollary 1 holds for alpha > 1")
 
 
 def closed_form_gain_norm(Bw, gamma, alpha):
@@ -398,6 +558,19 @@ def closed_form_gain_norm(Bw, gamma, alpha):
     It is the Frobenius norm of eq. (14).  For ``m > 1`` the general value
     ``(alpha/gamma) sqrt((sqrt 8 ||B_w^T B_w||_F + ||B_w||_F^2) / 2)`` is
     returned (equal to the paper's for ``m = 1``).
+
+    Parameters
+    ----------
+    Bw : array_like, shape (8,) or (8, m)
+        Disturbance matrix of eq. (8).
+    gamma : float
+        Prescribed H-infinity level, > 0.
+    alpha : float
+        Corollary 1's scalar, > 1.
+
+    Returns
+    -------
+    float
     """
     Bw = _check_bw(Bw)
     gamma = _check_gamma(gamma)
@@ -420,18 +593,36 @@ def closed_form_gain(Bw, gamma, alpha):
     column and its generalisation (see :func:`sigma_hat`) for several.  The
     certificate is ``P = alpha / sqrt(sigma) I`` (from ``sigma P P = alpha^2
     I``, the corollary's proof) and ``G = P K``; it is checked against LMI (9).
-    This equals :func:`are_gain` with ``alpha**2`` and ``M = sigma_hat I``.
+    ``alpha`` enters linearly; in Theorem 2's terms this is
+    ``are_gain(Bw, gamma, alpha**2, sigma_hat I)`` (``c_are = alpha**2``).
 
     Parameters
     ----------
-    Bw : array_like, shape (8, m)
-    gamma : float, > 0
-    alpha : float, > 1
+    Bw : array_like, shape (8,) or (8, m)
+        Disturbance matrix ``B_w = H-(x_d) C8 B`` of eq. (8).
+    gamma : float
+        Prescribed H-infinity level, > 0.
+    alpha : float
+        Corollary 1's scalar, > 1.
 
     Returns
     -------
     Design
-        ``report["frobenius_norm"]`` equals :func:`closed_form_gain_norm`.
+        With ``alpha``, ``c_are = alpha**2``, ``sigma`` and ``M = sigma I``;
+        its ``frobenius_norm`` equals :func:`closed_form_gain_norm`.
+
+    Raises
+    ------
+    ValueError
+        On bad input (``gamma <= 0``, ``alpha <= 1``, wrong shapes, a zero
+        ``Bw``, non-finite values) or a failed check.
+
+    Examples
+    --------
+    >>> import numpy as np, dqlib
+    >>> d = dqlib.closed_form_gain(np.eye(8)[:, :1], 0.1, 2.0)
+    >>> bool(np.isclose(d.frobenius_norm, dqlib.closed_form_gain_norm(np.eye(8)[:, :1], 0.1, 2.0)))
+    True
     """
     Bw = _check_bw(Bw)
     gamma = _check_gamma(gamma)
@@ -441,10 +632,8 @@ def closed_form_gain(Bw, gamma, alpha):
     p = alpha / np.sqrt(sigma)
     K = 0.5 * p * (Bw @ Bw.T / gamma**2 + sigma * np.eye(n))     # eq. (15)
     P = p * np.eye(n)
-    G = P @ K
-    report = {"solver": "closed form"}
-    report.update(verify_lmi(P, G, Bw, gamma))
-    report["frobenius_norm"] = float(np.linalg.norm(K))
-    report["gain_norm"] = float(np.linalg.norm(K, 2))
-    return Design(name="Corollary 1", K=K, gamma=gamma, alpha=alpha, P=P, G=G, M=sigma * np.eye(n),
-                  sigma=sigma, report=report)
+    certificate = verify_lmi(P, P @ K, Bw, gamma)
+    return Design(name="Corollary 1", K=K, gamma=gamma, certificate=certificate,
+                  info=_info("closed form", "closed form",
+                             "min Frobenius norm of eq. (15) over M = sigma I (Corollary 1)"),
+                  alpha=alpha, c_are=alpha**2, M=sigma * np.eye(n), sigma=sigma)

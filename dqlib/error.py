@@ -13,14 +13,13 @@ its time derivative along the kinematics (2) is ``vec e' = -N theta'`` with
 prints it as a barred ``H``).
 """
 
-import numpy as np
 
 from . import algebra
-from ._validation import as_array, as_dual_quaternion, as_unit_dual_quaternion
+from ._validation import (as_array, as_broadcast_shape, as_disturbance_matrix, as_dual_quaternion,
+                          as_unit_dual_quaternion)
+from .algebra import C8_DIAG
 
 __all__ = ["invariant_error", "error_jacobian", "disturbance_gain", "position_error"]
-
-_C8_DIAG = np.array([1.0, -1, -1, -1, 1, -1, -1, -1])
 
 
 def invariant_error(x_m, x_d):
@@ -31,8 +30,12 @@ def invariant_error(x_m, x_d):
 
     Parameters
     ----------
-    x_m, x_d : array_like, shape (..., 8)
-        Measured and desired unit dual quaternions; they broadcast.
+    x_m : array_like, shape (..., 8)
+        Measured dual quaternion (unit in use; not checked, so that the error
+        of a drifted pose can still be computed).
+    x_d : array_like, shape (..., 8)
+        Desired unit dual quaternion; its leading shape broadcasts with
+        ``x_m``'s.
 
     Returns
     -------
@@ -45,8 +48,9 @@ def invariant_error(x_m, x_d):
     """
     x_m = as_dual_quaternion(x_m, "x_m")
     x_d = as_unit_dual_quaternion(x_d, "x_d")
-    diff = (x_d - x_m) * _C8_DIAG
-    return algebra._mul(diff, np.broadcast_to(x_d, diff.shape))
+    as_broadcast_shape([x_m, x_d], ["x_m", "x_d"], core_dims=1)
+    diff = (x_d - x_m) * C8_DIAG
+    return algebra._mul(diff, x_d)
 
 
 def error_jacobian(x_d, J):
@@ -57,17 +61,25 @@ def error_jacobian(x_d, J):
     x_d : array_like, shape (..., 8)
         Desired unit dual quaternion.
     J : array_like, shape (..., 8, n)
-        Analytical Jacobian of eq. (2).
+        Analytical Jacobian of eq. (2).  The leading shapes of ``x_d`` and
+        ``J`` broadcast.
 
     Returns
     -------
     numpy.ndarray, shape (..., 8, n)
+
+    Raises
+    ------
+    ValueError
+        On a wrong shape, non-finite entries, a non-unit ``x_d`` or leading
+        shapes that do not broadcast.
     """
     x_d = as_unit_dual_quaternion(x_d, "x_d")
     J = as_array(J, "J", ndim_min=2)
     if J.shape[-2] != 8:
-        raise ValueError(f"J must have shape (..., 8, n), got {J.shape}")
-    return algebra._haminus8(x_d) @ (_C8_DIAG[:, None] * J)
+        raise ValueError(f"J must have shape (..., 8, n), got shape {J.shape}")
+    as_broadcast_shape([x_d[..., None], J], ["x_d", "J"], core_dims=2)
+    return algebra._haminus8(x_d) @ (C8_DIAG[:, None] * J)
 
 
 def disturbance_gain(x_d, B):
@@ -83,16 +95,17 @@ def disturbance_gain(x_d, B):
     Returns
     -------
     numpy.ndarray, shape (8, m)
+
+    Raises
+    ------
+    ValueError
+        On a wrong shape, non-finite entries or a non-unit ``x_d``.
     """
     x_d = as_unit_dual_quaternion(x_d, "x_d")
     if x_d.ndim != 1:
-        raise ValueError(f"x_d must have shape (8,), got {x_d.shape}")
-    B = as_array(B, "B")
-    if B.ndim == 1:
-        B = B[:, None]
-    if B.ndim != 2 or B.shape[0] != 8 or B.shape[1] < 1:
-        raise ValueError(f"B must have shape (8,) or (8, m), got {B.shape}")
-    return algebra._haminus8(x_d) @ (_C8_DIAG[:, None] * B)
+        raise ValueError(f"x_d must have shape (8,), got shape {x_d.shape}")
+    B = as_disturbance_matrix(B, "B")
+    return algebra._haminus8(x_d) @ (C8_DIAG[:, None] * B)
 
 
 def position_error(x_m, x_d):
@@ -100,13 +113,22 @@ def position_error(x_m, x_d):
 
     Parameters
     ----------
-    x_m, x_d : array_like, shape (..., 8)
-        Unit dual quaternions.
+    x_m : array_like, shape (..., 8)
+        Measured unit dual quaternion.
+    x_d : array_like, shape (..., 8)
+        Desired unit dual quaternion.
 
     Returns
     -------
     numpy.ndarray, shape (..., 3)
+
+    Raises
+    ------
+    ValueError
+        On a wrong shape, non-unit poses or leading shapes that do not
+        broadcast.
     """
     x_m = as_unit_dual_quaternion(x_m, "x_m")
     x_d = as_unit_dual_quaternion(x_d, "x_d")
+    as_broadcast_shape([x_m, x_d], ["x_m", "x_d"], core_dims=1)
     return algebra._translation(x_d) - algebra._translation(x_m)

@@ -6,7 +6,7 @@ import pytest
 from dqlib import (are_gain, closed_form_gain, closed_form_gain_norm, disturbance_gain, hinf_norm,
                    lmi_gain, section_v, sigma_hat, simulate_error_model, noise_to_error_ratio, l2_gain)
 from dqlib import algebra
-from dqlib.designs import verify_lmi
+from dqlib.designs import Certificate, Design, verify_lmi
 from dqlib.experiment import CosineDisturbance
 
 EPS = np.finfo(float).eps
@@ -43,8 +43,8 @@ def test_norm_formula_is_the_frobenius_norm_and_sigma_hat_minimises_it(setup):
     assert np.isclose(s, np.sqrt(2) / 4 * float(Bw[:, 0] @ Bw[:, 0]) / g**2, rtol=16 * EPS)
 
 
-def test_corollary_is_theorem2_with_alpha_squared(setup):
-    """Eq. (14) uses sigma P P = alpha^2 I; Theorem 2's ARE has C = alpha I."""
+def test_corollary_is_theorem2_with_c_are_alpha_squared(setup):
+    """Eq. (14) uses sigma P P = alpha^2 I; Theorem 2's ARE has C_ARE = c_are I: c_are = alpha^2."""
     Bw, g = setup.Bw, setup.gamma
     s = sigma_hat(Bw, g)
     for alpha in (1.2, 2.0):
@@ -52,8 +52,9 @@ def test_corollary_is_theorem2_with_alpha_squared(setup):
         thm2_sq = are_gain(Bw, g, alpha**2, s * np.eye(8))
         thm2 = are_gain(Bw, g, alpha, s * np.eye(8))
         assert np.allclose(cor.K, thm2_sq.K, rtol=0, atol=1e3 * EPS * np.abs(cor.K).max())
-        # with C = alpha I the gain is sqrt(alpha) / alpha times smaller
+        # with C_ARE = alpha I the gain is sqrt(alpha) / alpha times smaller
         assert np.allclose(thm2.K * np.sqrt(alpha), cor.K, rtol=0, atol=1e3 * EPS * np.abs(cor.K).max())
+        assert cor.c_are == alpha**2 and thm2_sq.c_are == alpha**2 and cor.alpha == alpha and thm2.alpha is None
 
 
 def test_are_solution_matches_closed_form_for_random_M():
@@ -64,8 +65,8 @@ def test_are_solution_matches_closed_form_for_random_M():
     d = are_gain(Bw, 0.01, 1.5, M)
     lam, V = np.linalg.eigh(M)
     P_closed = np.sqrt(1.5) * V @ np.diag(lam**-0.5) @ V.T
-    assert np.allclose(d.P, P_closed, rtol=0, atol=1e6 * EPS * np.abs(P_closed).max())
-    assert d.report["lmi_max_eig"] < 0
+    assert np.allclose(d.certificate.P, P_closed, rtol=0, atol=1e6 * EPS * np.abs(P_closed).max())
+    assert d.certificate.lmi_max_eig < 0
 
 
 @pytest.mark.parametrize("gamma", [2e-4, 2e-3, 2e-2])
@@ -75,19 +76,20 @@ def test_are_residual_does_not_grow_with_the_size_of_M(setup, gamma):
     u = setup.Bw[:, 0] / np.linalg.norm(setup.Bw)
     M = sigma_hat(setup.Bw, gamma) * (np.eye(8) + 3 * np.outer(u, u))
     d = are_gain(setup.Bw, gamma, 2.0, M)
-    assert d.report["are_residual"] < 64 * EPS
+    assert d.info["extras"]["are_residual"] < 64 * EPS
     lam, V = np.linalg.eigh(M)
     P_closed = np.sqrt(2.0) * V @ np.diag(lam**-0.5) @ V.T
-    assert np.allclose(d.P, P_closed, rtol=0, atol=64 * EPS * np.abs(P_closed).max())
+    assert np.allclose(d.certificate.P, P_closed, rtol=0, atol=64 * EPS * np.abs(P_closed).max())
 
 
 def test_lmi_min_gain_reaches_the_scalar_gain_bound(setup):
     """For one column the smallest largest-eigenvalue of K is ||Bw|| / gamma (docstring)."""
     d = lmi_gain(setup.Bw, setup.gamma)
     bound = np.linalg.norm(setup.Bw) / setup.gamma
-    assert bound <= d.report["largest_eigenvalue_K"] <= bound * (1 + 2e-4)
-    assert np.allclose(d.K, np.linalg.solve(d.P, d.G))
-    assert d.report["lmi_max_eig"] < 0 and d.report["P_min_eig"] > 0 and d.report["G_min_eig"] > 0
+    assert bound <= d.info["extras"]["largest_eigenvalue_K"] <= bound * (1 + 2e-4)
+    c = d.certificate
+    assert np.allclose(d.K, np.linalg.solve(c.P, c.G))
+    assert c.lmi_max_eig < 0 and c.P_min_eig > 0 and c.G_min_eig > 0 and c.schur_max_eig < 0
 
 
 @pytest.mark.parametrize("seed", [11, 12, 13])
@@ -119,7 +121,8 @@ def test_lmi_with_two_disturbance_columns():
 def test_feasibility_objective_is_feasible_but_large(setup):
     d = lmi_gain(setup.Bw, setup.gamma, objective="feasibility")
     assert hinf_norm(d.K, setup.Bw) <= setup.gamma
-    assert d.report["gain_norm"] > lmi_gain(setup.Bw, setup.gamma, rel_tol=1e-2).report["gain_norm"]
+    assert d.spectral_norm > lmi_gain(setup.Bw, setup.gamma, rel_tol=1e-2).spectral_norm
+    assert d.info["objective"] == "feasibility"
 
 
 def test_ill_posed_requests_raise(setup):
@@ -132,7 +135,7 @@ def test_ill_posed_requests_raise(setup):
     for bad_alpha in (1.0, 0.5):
         with pytest.raises(ValueError, match="alpha"):
             closed_form_gain(Bw, g, bad_alpha)
-        with pytest.raises(ValueError, match="alpha"):
+        with pytest.raises(ValueError, match="c_are"):
             are_gain(Bw, g, bad_alpha, np.eye(8))
     with pytest.raises(ValueError, match="positive definite"):
         are_gain(Bw, g, 2, np.diag([1, 1, 1, 1, 1, 1, 1, -1.0]))
@@ -156,3 +159,69 @@ def test_verify_lmi_rejects_a_non_certificate(setup):
         verify_lmi(np.eye(8), np.eye(8), Bw, g)
     with pytest.raises(ValueError, match="positive definite"):
         verify_lmi(-np.eye(8), np.eye(8), Bw, g)
+
+
+def test_closed_form_gain_is_the_authors_2013_cpp_formula(setup):
+    """dqrobotics/cpp, trunk/C++/controllers/HInfinityRobustController.cpp at commit ddecfcb (2013-12-04):
+    K = (1/gamma) (B_w B_w^T + (sqrt(2) B_w^T B_w / 4) I) alpha / sqrt(sqrt(2) B_w^T B_w), with
+    B_w = H-(x_d) C8 B recomputed from the reference (the facts note).  Written out here from that formula,
+    term by term, without dqlib's designs."""
+    x_d, B = setup.x_d, np.ones(8)
+    # H-(x_d) and C8 typed in from the definitions (DQ Robotics' haminus8 block layout), not from dqlib
+    p, d = x_d[:4], x_d[4:]
+
+    def hm4(q):
+        return np.array([[q[0], -q[1], -q[2], -q[3]], [q[1], q[0], q[3], -q[2]],
+                         [q[2], -q[3], q[0], q[1]], [q[3], q[2], -q[1], q[0]]])
+
+    haminus8 = np.block([[hm4(p), np.zeros((4, 4))], [hm4(d), hm4(p)]])
+    C8 = np.diag([1.0, -1, -1, -1, 1, -1, -1, -1])
+    Bw = (haminus8 @ C8 @ B)[:, None]
+    BtB = float((Bw.T @ Bw)[0, 0])
+    for gamma, alpha in ((setup.gamma, 2.0), (setup.gamma, 2.37), (0.01, 1.5), (1e-4, 10.0)):
+        K_cpp = (1.0 / gamma) * (Bw @ Bw.T + (np.sqrt(2.0) * BtB / 4.0) * np.eye(8)) * alpha / np.sqrt(np.sqrt(2.0) * BtB)
+        K = closed_form_gain(Bw, gamma, alpha).K
+        assert np.allclose(K, K_cpp, rtol=0, atol=64 * EPS * np.abs(K_cpp).max())
+    np.testing.assert_allclose(Bw, setup.Bw, rtol=0, atol=16 * EPS)
+
+
+def test_every_design_returns_the_same_fields(setup):
+    Bw, g = setup.Bw, setup.gamma
+    designs = [lmi_gain(Bw, g, rel_tol=1e-2), are_gain(Bw, g, 2.0, sigma_hat(Bw, g) * np.eye(8)),
+               closed_form_gain(Bw, g, 2.0)]
+    for d in designs:
+        assert isinstance(d, Design) and isinstance(d.certificate, Certificate)
+        assert {"solver", "status", "objective", "extras"} <= set(d.info)
+        assert d.K.shape == (8, 8) and d.gamma == g
+        assert np.allclose(d.certificate.G, d.certificate.P @ d.K, rtol=1e-9, atol=0)
+        assert d.spectral_norm == pytest.approx(np.linalg.norm(d.K, 2))
+        assert d.frobenius_norm == pytest.approx(np.linalg.norm(d.K))
+    assert designs[0].info["objective"] == "min_eigenvalue_bound"
+
+
+@pytest.mark.parametrize("c_are", [1e6, 1e12, 1e16])
+def test_valid_designs_at_huge_c_are_are_not_refused(setup, c_are):
+    """Issue 10: the old check required the unscaled LMI matrix to be negative, which round-off decides at
+    large c_are; verify_lmi now decides on the Schur complement scaled by G^-1/2 (entries of order one)."""
+    Bw, g = setup.Bw, setup.gamma
+    d = are_gain(Bw, g, c_are, sigma_hat(Bw, g) * np.eye(8))
+    assert d.certificate.schur_max_eig < -0.1
+    assert hinf_norm(d.K, Bw) <= g
+
+
+def test_lmi_gain_at_tiny_gamma_is_not_refused(setup):
+    d = lmi_gain(setup.Bw, 1e-12, rel_tol=1e-2)
+    bound = np.linalg.norm(setup.Bw) / 1e-12
+    assert bound <= d.info["extras"]["largest_eigenvalue_K"] <= bound * 1.02
+    assert d.certificate.schur_max_eig < 0
+
+
+@pytest.mark.parametrize("rel_tol", [0.0, -1.0, 1e-17, np.nan, np.inf, 1.0, "1e-4", [1e-4]])
+def test_lmi_rel_tol_out_of_range_is_refused_at_once(setup, rel_tol):
+    with pytest.raises((ValueError, TypeError), match="rel_tol"):
+        lmi_gain(setup.Bw, setup.gamma, rel_tol=rel_tol)
+
+
+def test_old_objective_name_says_what_it_is_now(setup):
+    with pytest.raises(ValueError, match="min_eigenvalue_bound"):
+        lmi_gain(setup.Bw, setup.gamma, objective="min_gain_norm")
