@@ -5,7 +5,7 @@ effort, and a root finder that matches the baseline's gain to a target ratio.
 
 import numpy as np
 
-from ._validation import as_array
+from ._validation import as_array, as_disturbance_matrix, as_gain_matrix, as_positive_scalar, as_times, check_shape
 
 __all__ = ["noise_to_error_ratio", "l2_gain", "hinf_norm", "frequency_response", "control_effort",
            "match_baseline_gain"]
@@ -16,17 +16,16 @@ def _trapezoid(y, t):
 
 
 def _check_series(t, e, omega):
-    t = as_array(t, "t")
+    t = as_times(t, "t")
     e = as_array(e, "e")
     omega = as_array(omega, "omega")
-    if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
-        raise ValueError("t must be a strictly increasing 1-D array with at least 2 times")
     if e.ndim == 1:
         e = e[:, None]
     if omega.ndim == 1:
         omega = omega[:, None]
-    if e.shape[0] != t.size or omega.shape[0] != t.size:
-        raise ValueError(f"e and omega must have {t.size} rows (one per time), got {e.shape}, {omega.shape}")
+    if e.ndim != 2 or omega.ndim != 2 or e.shape[0] != t.size or omega.shape[0] != t.size:
+        raise ValueError(f"e and omega must have shape (T,) or (T, k) with T = {t.size} rows (one per time "
+                         f"in t), got e {e.shape} and omega {omega.shape}")
     if not np.any(omega):
         raise ValueError("omega is identically zero: the ratio is undefined")
     return t, e, omega
@@ -38,39 +37,88 @@ def noise_to_error_ratio(t, e, omega):
     The paper reports 0.0013 for Corollary 1 with zero initial error,
     ``t_1 = 10 s`` (see :mod:`dqlib.experiment`).  It is an L1-type ratio, not
     the L2 ratio of Definition 1 (:func:`l2_gain`).
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+        Strictly increasing times.
+    e : array_like, shape (T,) or (T, 8)
+        The error ``vec e`` at each time.
+    omega : array_like, shape (T,) or (T, m)
+        The disturbance at each time (not identically zero).
+
+    Returns
+    -------
+    float
     """
     t, e, omega = _check_series(t, e, omega)
     return _trapezoid(np.linalg.norm(e, axis=1), t) / _trapezoid(np.linalg.norm(omega, axis=1), t)
 
 
 def l2_gain(t, e, omega):
-    """``sqrt(int ||e||^2 dt) / sqrt(int ||omega||^2 dt)``: the ratio bounded by ``gamma`` in Definition 1."""
+    """``sqrt(int ||e||^2 dt) / sqrt(int ||omega||^2 dt)``: the ratio bounded by ``gamma`` in Definition 1.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+        Strictly increasing times.
+    e : array_like, shape (T,) or (T, 8)
+        The error ``vec e`` at each time.
+    omega : array_like, shape (T,) or (T, m)
+        The disturbance at each time (not identically zero).
+
+    Returns
+    -------
+    float
+    """
     t, e, omega = _check_series(t, e, omega)
     return np.sqrt(_trapezoid(np.sum(e**2, axis=1), t) / _trapezoid(np.sum(omega**2, axis=1), t))
 
 
 def _check_system(K, Bw):
-    K = as_array(getattr(K, "K", K), "K", ndim_min=2)
-    Bw = as_array(Bw, "Bw")
-    if Bw.ndim == 1:
-        Bw = Bw[:, None]
-    n = K.shape[0]
-    if K.shape != (n, n) or Bw.ndim != 2 or Bw.shape[0] != n:
-        raise ValueError(f"K must be square and Bw have as many rows, got {K.shape}, {Bw.shape}")
+    # A design, a controller or a matrix: the error-model gain.  (To become
+    # dqlib.controllers.as_controller(K).error_model_gain with SIM's controller protocol.)
+    K = getattr(K, "error_model_gain", getattr(K, "K", K))
+    K = as_array(K, "K", ndim_min=2)
+    K = as_gain_matrix(K, "K", n=K.shape[0])
+    Bw = as_disturbance_matrix(Bw, "Bw", rows=K.shape[0])
     return K, Bw
 
 
 def frequency_response(K, Bw, w):
-    """Largest singular value of ``-(i w I + K)^-1 B_w`` at each frequency ``w`` (rad/s)."""
+    """Largest singular value of ``-(i w I + K)^-1 B_w`` at each frequency ``w`` (rad/s).
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        Gain of the error model ``vec e' = -K vec e - B_w omega``.
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix.
+    w : array_like
+        Frequencies in rad/s (any shape).
+
+    Returns
+    -------
+    numpy.ndarray, shape of ``w``
+
+    Raises
+    ------
+    ValueError
+        On wrong shapes, non-finite values, or a singular ``i w I + K``.
+    """
     K, Bw = _check_system(K, Bw)
-    w = np.atleast_1d(as_array(w, "w", ndim_min=0))
+    w = as_array(w, "w", ndim_min=0)
     n = K.shape[0]
     flat = w.ravel()
     out = np.empty(flat.size)
     for start in range(0, flat.size, 4096):           # batched, in chunks to bound memory
         wi = flat[start:start + 4096]
         A = 1j * wi[:, None, None] * np.eye(n) + K
-        X = np.linalg.solve(A, np.broadcast_to(Bw.astype(complex), (wi.size,) + Bw.shape))
+        try:
+            X = np.linalg.solve(A, np.broadcast_to(Bw.astype(complex), (wi.size,) + Bw.shape))
+        except np.linalg.LinAlgError as exc:
+            raise ValueError("i w I + K is singular at one of the frequencies w (K has an eigenvalue on the "
+                             "imaginary axis there)") from exc
         out[start:start + wi.size] = np.linalg.svd(X, compute_uv=False)[:, 0]
     return out.reshape(w.shape)
 
@@ -90,8 +138,28 @@ def hinf_norm(K, Bw, *, rtol=1e-10):
     ``(-i w + K)^-1 (i w + K)^-1 = (w^2 I + K^2)^-1`` decreases in the Loewner
     order as ``|w|`` grows, so the norm is ``||K^-1 B_w||_2``; the tests check
     this and compare with a dense frequency sweep.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        Gain of the error model.
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix; a zero ``Bw`` gives the norm 0 (no input).
+    rtol : float, optional
+        Relative accuracy of the iteration, > 0.
+
+    Returns
+    -------
+    float
+        The norm, or ``inf`` if ``-K`` is not Hurwitz.
+
+    Raises
+    ------
+    ValueError
+        On wrong shapes, non-finite values or a bad ``rtol``.
     """
     K, Bw = _check_system(K, Bw)
+    rtol = as_positive_scalar(rtol, "rtol", hint="relative accuracy of the H-infinity norm")
     n = K.shape[0]
     lam = np.linalg.eigvals(K)
     if np.any(lam.real <= 0):
@@ -99,6 +167,8 @@ def hinf_norm(K, Bw, *, rtol=1e-10):
     # initial lower bound: gain at w = 0 and at the modes' natural frequencies
     candidates = np.concatenate([[0.0], np.abs(lam)])
     lower = float(np.max(frequency_response(K, Bw, candidates)))
+    if lower == 0.0:
+        return 0.0          # B_w = 0 (or numerically so): the disturbance does not reach the error
     BBt = Bw @ Bw.T
     I = np.eye(n)
     for _ in range(100):
@@ -122,10 +192,18 @@ def hinf_norm(K, Bw, *, rtol=1e-10):
 
 
 def control_effort(theta_dot):
-    """``||theta'(t)||_2`` at each time: shape (T,) from (T, n)."""
-    theta_dot = as_array(theta_dot, "theta_dot")
-    if theta_dot.ndim != 2:
-        raise ValueError(f"theta_dot must have shape (T, n), got {theta_dot.shape}")
+    """``||theta'(t)||_2`` at each time: shape (T,) from (T, n).
+
+    Parameters
+    ----------
+    theta_dot : array_like, shape (T, n)
+        Joint velocities at each time.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T,)
+    """
+    theta_dot = check_shape(theta_dot, "theta_dot", (None, None))
     return np.linalg.norm(theta_dot, axis=1)
 
 
@@ -141,6 +219,10 @@ def match_baseline_gain(target_ratio, simulate_ratio, bracket, *, xtol=1e-9, rto
     bracket : (float, float)
         ``0 < k_lo < k_hi`` with the target between ``simulate_ratio(k_lo)`` and
         ``simulate_ratio(k_hi)``.
+    xtol : float, optional
+        Absolute tolerance on ``k`` (:func:`scipy.optimize.brentq`), > 0.
+    rtol : float, optional
+        Relative tolerance on ``k``, at least ``4 eps``.
 
     Returns
     -------
@@ -148,19 +230,43 @@ def match_baseline_gain(target_ratio, simulate_ratio, bracket, *, xtol=1e-9, rto
 
     Raises
     ------
+    TypeError
+        If ``simulate_ratio`` is not callable.
     ValueError
-        If the bracket is invalid or does not contain the target.
+        If the bracket is malformed or does not contain the target, a
+        tolerance is out of range, or ``simulate_ratio`` returns a non-finite
+        value.
     """
     from scipy.optimize import brentq
 
-    target = float(target_ratio)
-    if not target > 0:
-        raise ValueError(f"target_ratio must be > 0, got {target}")
-    lo, hi = (float(v) for v in bracket)
-    if not 0 < lo < hi:
-        raise ValueError(f"bracket must satisfy 0 < k_lo < k_hi, got {bracket}")
-    f_lo, f_hi = simulate_ratio(lo) - target, simulate_ratio(hi) - target
+    target = as_positive_scalar(target_ratio, "target_ratio")
+    if not callable(simulate_ratio):
+        raise TypeError(f"simulate_ratio must be a callable k -> ratio, got {type(simulate_ratio).__name__}")
+    try:
+        lo, hi = bracket
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"bracket must be a pair (k_lo, k_hi), got {bracket!r}") from exc
+    lo = as_positive_scalar(lo, "bracket[0] (k_lo)")
+    hi = as_positive_scalar(hi, "bracket[1] (k_hi)")
+    if not lo < hi:
+        raise ValueError(f"bracket must satisfy 0 < k_lo < k_hi, got {bracket!r}")
+    xtol = as_positive_scalar(xtol, "xtol")
+    rtol = as_positive_scalar(rtol, "rtol")
+    if rtol < 4 * np.finfo(float).eps:
+        raise ValueError(f"rtol must be at least 4 eps = {4 * np.finfo(float).eps:.1e} (Brent's method), got {rtol:g}")
+
+    def excess(k):
+        value = simulate_ratio(k)
+        try:
+            value = float(value)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"simulate_ratio({k!r}) must return a number, got {type(value).__name__}") from exc
+        if not np.isfinite(value):
+            raise ValueError(f"simulate_ratio({k!r}) returned {value}; it must return a finite ratio")
+        return value - target
+
+    f_lo, f_hi = excess(lo), excess(hi)
     if f_lo * f_hi > 0:
         raise ValueError(f"the bracket {bracket} does not contain the target ratio {target:.6g}: "
                          f"ratios {f_lo + target:.6g} and {f_hi + target:.6g}")
-    return float(brentq(lambda k: simulate_ratio(k) - target, lo, hi, xtol=xtol, rtol=rtol))
+    return float(brentq(excess, lo, hi, xtol=xtol, rtol=rtol))
