@@ -88,11 +88,14 @@ def as_array(x, name, last_dim=None, ndim_min=1):
     """
     if x is None or isinstance(x, (str, bytes)):
         raise ValueError(f"{name} must be a numeric array, got {type(x).__name__}")
-    if np.iscomplexobj(x):
-        raise ValueError(f"{name} must be real-valued, got a complex array")
     try:
-        arr = np.asarray(x, dtype=float)
+        arr = x if type(x) is np.ndarray else np.asarray(x)
+        if np.iscomplexobj(arr):
+            raise ValueError(f"{name} must be real-valued, got a complex array")
+        arr = np.asarray(arr, dtype=float)
     except (TypeError, ValueError) as exc:
+        if "real-valued" in str(exc):
+            raise
         if "inhomogeneous" in str(exc) or "setting an array element with a sequence" in str(exc):
             raise ValueError(f"{name} must be a rectangular numeric array; got a ragged nested list") from exc
         raise ValueError(f"{name} must be a numeric array, got {type(x).__name__} ({exc})") from exc

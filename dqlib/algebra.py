@@ -352,7 +352,11 @@ def rotation(x):
 
 
 def is_unit(x, tol=UNIT_TOLERANCE):
-    """Whether ``x* x = 1`` holds to ``tol`` (every entry of ``x* x - 1``).
+    """Whether ``x* x = 1`` holds to ``tol`` (see :func:`dqlib._validation.unit_residual`).
+
+    The dual condition ``P . D = 0`` is measured relative to the size of the
+    dual part (half the translation), so poses far from the origin built by
+    dqlib itself pass.
 
     Parameters
     ----------
@@ -364,6 +368,7 @@ def is_unit(x, tol=UNIT_TOLERANCE):
     -------
     numpy.ndarray of bool, shape (...)
     """
+    tol = as_positive_scalar(tol, "tol", inclusive=True, hint="a tolerance on the unit residual")
     return unit_residual(as_dual_quaternion(x, "x")) <= tol
 
 
@@ -537,10 +542,14 @@ def random_unit(rng, size=(), translation_scale=1.0):
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
+    items = (size,) if np.isscalar(size) else size
     try:
-        size = (int(size),) if np.isscalar(size) else tuple(int(k) for k in size)
-    except (TypeError, ValueError) as exc:
+        items = tuple(items)
+    except TypeError as exc:
         raise TypeError(f"size must be an int or a tuple of ints, got {size!r}") from exc
+    if not all(isinstance(k, (int, np.integer)) and not isinstance(k, bool) for k in items):
+        raise TypeError(f"size must be an int or a tuple of ints, got {size!r}")
+    size = tuple(int(k) for k in items)
     if any(k < 0 for k in size):
         raise ValueError(f"size must not be negative, got {size}")
     translation_scale = as_positive_scalar(translation_scale, "translation_scale", inclusive=True,
