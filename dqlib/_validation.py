@@ -55,7 +55,7 @@ __all__ = [
 #: an error of ~1e-3).
 UNIT_TOLERANCE = 2.0**20 * np.finfo(float).eps
 
-_SHAPE_WORDS = {0: "a scalar", 1: "a 1-D array", 2: "a 2-D array"}
+_FLOAT = np.dtype(np.float64)
 
 
 def as_array(x, name, last_dim=None, ndim_min=1):
@@ -86,6 +86,20 @@ def as_array(x, name, last_dim=None, ndim_min=1):
         before; ``TypeError`` is kept for arguments of the wrong kind that are
         not arrays, such as ``rng``).
     """
+    if type(x) is np.ndarray and x.dtype == _FLOAT:
+        arr = x                                            # the common case, checked below
+    else:
+        arr = _convert(x, name)
+    if arr.ndim < ndim_min:
+        raise ValueError(f"{name} must have at least {ndim_min} dimension(s), got shape {arr.shape}")
+    if last_dim is not None and (arr.ndim == 0 or arr.shape[-1] != last_dim):
+        raise ValueError(f"{name} must have shape (..., {last_dim}), got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} contains non-finite values (NaN or inf)")
+    return arr
+
+
+def _convert(x, name):
     if x is None or isinstance(x, (str, bytes)):
         raise ValueError(f"{name} must be a numeric array, got {type(x).__name__}")
     try:
@@ -99,12 +113,6 @@ def as_array(x, name, last_dim=None, ndim_min=1):
         if "inhomogeneous" in str(exc) or "setting an array element with a sequence" in str(exc):
             raise ValueError(f"{name} must be a rectangular numeric array; got a ragged nested list") from exc
         raise ValueError(f"{name} must be a numeric array, got {type(x).__name__} ({exc})") from exc
-    if arr.ndim < ndim_min:
-        raise ValueError(f"{name} must have at least {ndim_min} dimension(s), got shape {arr.shape}")
-    if last_dim is not None and arr.shape[-1] != last_dim:
-        raise ValueError(f"{name} must have shape (..., {last_dim}), got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name} contains non-finite values (NaN or inf)")
     return arr
 
 

@@ -222,7 +222,8 @@ def mul(a, b):
     """
     a = as_dual_quaternion(a, "a")
     b = as_dual_quaternion(b, "b")
-    as_broadcast_shape([a, b], ["a", "b"], core_dims=1)
+    if a.shape != b.shape:
+        as_broadcast_shape([a, b], ["a", "b"], core_dims=1)
     return _mul(a, b)
 
 
