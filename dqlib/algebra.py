@@ -344,6 +344,16 @@ def translation(x):
 def rotation(x):
     """Rotation ``r = P(x)`` of unit dual quaternions, shape ``(..., 4)``.
 
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+        Unit dual quaternions.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        The primary part, a unit quaternion.
+
     Raises
     ------
     ValueError
