@@ -233,3 +233,59 @@ def test_bad_input():
         SerialManipulator(np.full((4, 2), np.nan))
     with pytest.raises(ValueError, match="convention must be"):
         dh2dq(0, 0, 0, 0, "craig")
+
+
+# --- golden data from DQ Robotics ------------------------------------------------------------------------
+# tests/data/dqrobotics_golden.npz is written once by tools/make_golden.py in the benchmark environment
+# (dqrobotics 26.4.0a7, see the file's "meta"); no optional import here.  Tolerance 1e-12 absolute: both
+# libraries round ~3n products of unit dual quaternions whose entries are below ~1 (these arms reach < 2 m,
+# so dual entries are < 1), i.e. errors of order 100 n eps ~ 1e-13; DQ Robotics' test suite compares at 12
+# decimals too.
+GOLDEN_PATH = __import__("pathlib").Path(__file__).parent / "data" / "dqrobotics_golden.npz"
+GOLDEN_TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def golden():
+    with np.load(GOLDEN_PATH, allow_pickle=False) as data:
+        return {key: data[key] for key in data.files}
+
+
+def _golden_robot(golden, key):
+    import json
+    convention = json.loads(str(golden["meta"]))["conventions"][key]
+    return SerialManipulator(golden[f"{key}_dh"], convention, base=golden[f"{key}_base"],
+                             effector=golden[f"{key}_effector"], name=key)
+
+
+def test_golden_file_says_where_it_comes_from(golden):
+    import json
+    meta = json.loads(str(golden["meta"]))
+    assert meta["dqrobotics"] == "26.4.0a7" and meta["generator"] == "tools/make_golden.py"
+    assert set(meta["conventions"]) == {"comau", "kuka", "kuka_framed", "mixed_dh"}
+    assert sum(meta["configurations"].values()) == 82
+
+
+def test_comau_matches_dq_robotics_golden_values(golden):
+    robot = dqlib.comau_smart_six()
+    np.testing.assert_array_equal(robot.dh_table[:4], golden["comau_dh"][:4])
+    np.testing.assert_array_equal(golden["comau_dh"][4], 0)
+    q = golden["comau_q"]
+    x, J = robot.fkm_and_jacobian(q)
+    np.testing.assert_allclose(x, golden["comau_fkm"], rtol=0, atol=GOLDEN_TOL)
+    np.testing.assert_allclose(J, golden["comau_jacobian"], rtol=0, atol=GOLDEN_TOL)
+    for qi, xi, Ji in zip(q[:3], golden["comau_fkm"], golden["comau_jacobian"]):   # the per-call path too
+        np.testing.assert_allclose(robot.fkm(qi), xi, rtol=0, atol=GOLDEN_TOL)
+        np.testing.assert_allclose(robot.pose_jacobian(qi), Ji, rtol=0, atol=GOLDEN_TOL)
+
+
+@pytest.mark.parametrize("key", ["kuka", "kuka_framed", "mixed_dh"])
+def test_standard_dh_arms_match_dq_robotics_golden_values(golden, key):
+    robot = _golden_robot(golden, key)
+    if key == "mixed_dh":
+        assert list(robot.joint_types) == [REVOLUTE, PRISMATIC, REVOLUTE, PRISMATIC, REVOLUTE]
+    if key == "kuka_framed":
+        assert not np.allclose(robot.base, np.eye(8)[0]) and not np.allclose(robot.effector, np.eye(8)[0])
+    x, J = robot.fkm_and_jacobian(golden[f"{key}_q"])
+    np.testing.assert_allclose(x, golden[f"{key}_fkm"], rtol=0, atol=GOLDEN_TOL)
+    np.testing.assert_allclose(J, golden[f"{key}_jacobian"], rtol=0, atol=GOLDEN_TOL)
