@@ -8,6 +8,7 @@ Layers, each importing only the ones before it::
 
 from .algebra import (
     C8,
+    C8_DIAG,
     UNIT_TOLERANCE,
     conj,
     from_rotation_translation,
@@ -30,7 +31,16 @@ from .algebra import (
 from .kinematics import PRISMATIC, REVOLUTE, SerialManipulator, dh2dq
 from .robots import comau_smart_six
 from .error import disturbance_gain, error_jacobian, invariant_error, position_error
-from .designs import Design, are_gain, closed_form_gain, closed_form_gain_norm, lmi_gain, sigma_hat
+from .designs import (
+    Certificate,
+    Design,
+    are_gain,
+    closed_form_gain,
+    closed_form_gain_norm,
+    lmi_gain,
+    sigma_hat,
+    verify_lmi,
+)
 from .controllers import BaselineController, HInfController
 from .simulation import Trajectory, simulate_error_model, simulate_robot
 from .metrics import (
