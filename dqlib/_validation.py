@@ -26,6 +26,7 @@ checker                        returns
 =============================  ===============================================
 """
 
+import math
 import numbers
 
 import numpy as np
@@ -94,9 +95,17 @@ def as_array(x, name, last_dim=None, ndim_min=1):
         raise ValueError(f"{name} must have at least {ndim_min} dimension(s), got shape {arr.shape}")
     if last_dim is not None and (arr.ndim == 0 or arr.shape[-1] != last_dim):
         raise ValueError(f"{name} must have shape (..., {last_dim}), got shape {arr.shape}")
-    if not np.isfinite(arr).all():
+    if not _all_finite(arr):
         raise ValueError(f"{name} contains non-finite values (NaN or inf)")
     return arr
+
+
+def _all_finite(arr):
+    # Plain Python for short arrays (a pose, a configuration: ~0.4 us against ~1 us for
+    # np.isfinite(arr).all()), NumPy for the rest.
+    if arr.size <= 32:
+        return all(map(math.isfinite, arr.ravel().tolist()))
+    return bool(np.isfinite(arr).all())
 
 
 def _convert(x, name):
