@@ -20,7 +20,6 @@ from hypothesis.extra.numpy import arrays
 
 import dqlib
 from reference_formulas import rotation_matrix
-from dqlib import algebra
 from dqlib._validation import UNIT_TOLERANCE, unit_residual
 
 EPS = np.finfo(float).eps
@@ -217,7 +216,9 @@ def test_batched_equals_looped(seed):
     a, b = unit(seed, (2, 5), scale=2.0)
     looped = np.array([dqlib.mul(a[i], b[i]) for i in range(5)])
     np.testing.assert_array_equal(dqlib.mul(a, b), looped)
-    np.testing.assert_allclose(dqlib.mul(a, b), algebra._mul(a, b), rtol=0, atol=16 * EPS * size(a[0], b[0]))
+    # the compiled product against the NumPy reference vec(a b) = H+(a) vec(b) (Section II)
+    reference = np.einsum("...ij,...j->...i", dqlib.hamiplus8(a), b)
+    np.testing.assert_allclose(dqlib.mul(a, b), reference, rtol=0, atol=16 * EPS * size(a[0], b[0]))
     for f in (dqlib.conj, dqlib.hamiplus8, dqlib.haminus8, dqlib.translation, dqlib.rotation,
               dqlib.norm, dqlib.normalize, dqlib.log, dqlib.is_unit):
         np.testing.assert_array_equal(f(a), np.array([f(a[i]) for i in range(5)]))
