@@ -1,0 +1,85 @@
+"""Refuse notebook outputs a reader must not see, or that flip with the CPU's round-off.
+
+    python tools/check_outputs.py [NOTEBOOK_OR_DIR ...]     (default: book/)
+
+Checks every code-cell output of the given notebooks (stored ones in book/, or the executed copies the book
+build leaves in _build/jupyter_execute/) and fails, naming notebook and cell, on
+
+* a stream written to stderr (a warning, a traceback or a solver's chatter that reached the page);
+* a printed NaN (``nan``, ``NaN``, ``-nan``): a number the computation lost;
+* a printed negative zero (``-0.``, ``-0.0``, ``-0.000``): its sign is round-off, and NumPy widens every column
+  of an array when one entry has it (print with dqlib.output.fmt, or clean the array, instead).
+
+Exit status 1 when anything is found. Used by ``make test`` on the stored notebooks (tests/test_book_sanitize.py)
+and after the strict build on what the build produced.
+"""
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: The before-stop hook's pattern for a printed negative zero.
+NEGATIVE_ZERO = re.compile(r"(?<![\w.])-0\.(?:0*)(?![0-9]*[1-9])")
+NAN = re.compile(r"(?<![\w.])[-+]?nan(?!\w)", re.IGNORECASE)
+
+
+def output_texts(output):
+    """``(kind, text)`` for every text an output shows: its stream, or each text/* MIME type."""
+    if output.get("output_type") == "stream":
+        yield f"stream {output.get('name')}", "".join(output.get("text", ""))
+    for mime, value in output.get("data", {}).items():
+        if mime.startswith("text/") or mime in ("application/json", "image/svg+xml"):
+            yield mime, "".join(value) if isinstance(value, list) else str(value)
+
+
+def problems(path):
+    """Human-readable findings for one notebook file."""
+    found = []
+    notebook = json.loads(Path(path).read_text(encoding="utf8"))
+    cells = [c for c in notebook.get("cells", []) if c.get("cell_type") == "code"]
+    for number, cell in enumerate(cells):
+        for output in cell.get("outputs", []):
+            if output.get("output_type") == "stream" and output.get("name") == "stderr":
+                found.append(f"cell {number}: writes to stderr: {''.join(output.get('text', ''))[:120]!r}")
+                continue
+            if output.get("output_type") == "error":
+                found.append(f"cell {number}: stored error {output.get('ename')}")
+            for kind, text in output_texts(output):
+                for pattern, what in ((NAN, "a NaN"), (NEGATIVE_ZERO, "a negative zero")):
+                    match = pattern.search(text)
+                    if match:
+                        context = text[max(match.start() - 40, 0):match.end() + 40]
+                        found.append(f"cell {number}: {kind} prints {what}: {context!r}")
+    return found
+
+
+def notebooks(args):
+    paths = []
+    for arg in args or [ROOT / "book"]:
+        arg = Path(arg)
+        paths += sorted(arg.rglob("*.ipynb")) if arg.is_dir() else [arg]
+    return [p for p in paths if ".ipynb_checkpoints" not in p.parts]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("paths", nargs="*", type=Path)
+    args = parser.parse_args(argv)
+    paths = notebooks(args.paths)
+    if not paths:
+        print(f"no notebooks under {', '.join(map(str, args.paths))}", file=sys.stderr)
+        return 1
+    bad = {str(p): problems(p) for p in paths}
+    bad = {p: f for p, f in bad.items() if f}
+    for path, found in bad.items():
+        print(f"{path}:", *("  " + f for f in found), sep="\n")
+    print(f"checked {len(paths)} notebooks: " + (f"{sum(map(len, bad.values()))} problems" if bad else "clean"))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
