@@ -1,10 +1,10 @@
 """Figure styles, the figures of Section V, and deterministic figure files.
 
 The only module of :mod:`dqlib` that imports matplotlib; ``import dqlib`` does
-not load it.  Every figure of the book is written by :func:`save_figure` to
-``figures/NAME.png`` (for the book) and ``figures/NAME.pdf`` (for papers), with
-the same name every run and no timestamps inside, so a re-run that changes
-nothing leaves ``git status`` clean.
+not load it.  Figures are written by :func:`save_figure` (re-exported from
+:mod:`dqlib.output`, the one writer) to ``<output_dir>/NAME.png`` and ``.pdf``,
+never into the committed ``figures/``; ``figures_dir`` is
+:func:`dqlib.output.output_dir`.
 
 The figure builders take plain arrays (times, poses, norms), not simulation
 objects, so any run can be drawn.  The gains of Section V are in the
@@ -13,14 +13,10 @@ thousands and the transient lasts milliseconds while the run lasts seconds:
 positive sample, which shows both at once.
 """
 
-import os
-import tempfile
-from pathlib import Path
-
-import matplotlib
 import numpy as np
 
 from ._validation import as_array
+from .output import output_dir as figures_dir, save_figure  # noqa: F401  (re-exported, see dqlib.output)
 
 __all__ = ["STYLES", "COMPONENT_LABELS", "figures_dir", "save_figure", "plot_components",
            "plot_position", "plot_error_norm", "plot_effort", "set_time_axis",
@@ -40,80 +36,6 @@ STYLES = {
 #: Names of the eight entries of ``vec x = [P(x) w, x, y, z, D(x) w, x, y, z]``.
 COMPONENT_LABELS = ("$\\mathcal{P}_w$", "$\\mathcal{P}_x$", "$\\mathcal{P}_y$", "$\\mathcal{P}_z$",
                     "$\\mathcal{D}_w$", "$\\mathcal{D}_x$", "$\\mathcal{D}_y$", "$\\mathcal{D}_z$")
-
-
-def figures_dir():
-    """The directory figures are written to.
-
-    ``$DQLIB_FIGURES`` if set, otherwise ``figures/`` at the root of the book
-    (the first parent of the working directory holding ``_config.yml``).
-
-    Raises
-    ------
-    FileNotFoundError
-        If neither is available.
-    """
-    if os.environ.get("DQLIB_FIGURES"):
-        path = Path(os.environ["DQLIB_FIGURES"])
-    else:
-        here = Path.cwd().resolve()
-        roots = [p for p in (here, *here.parents) if (p / "_config.yml").is_file()]
-        if not roots:
-            raise FileNotFoundError(
-                "no _config.yml above the working directory; set DQLIB_FIGURES to choose "
-                "where figures go"
-            )
-        # The book's root is the directory above book/ when _config.yml sits in book/.
-        root = roots[0].parent if roots[0].name == "book" else roots[0]
-        path = root / "figures"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
-
-
-def _save_atomically(fig, path, **options):
-    # Written beside the target and renamed over it, so a reader (or a commit) never sees half a file.
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format=path.suffix[1:], **options)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
-def save_figure(fig, name):
-    """Write ``fig`` to ``figures/NAME.png`` (150 dpi) and ``figures/NAME.pdf``.
-
-    Metadata that would change between runs (creation dates) is left out, so
-    the same figure gives the same bytes.
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-    name : str
-        File stem, letters, digits, ``-`` and ``_`` only.
-
-    Returns
-    -------
-    pathlib.Path
-        The PNG path.
-
-    Raises
-    ------
-    ValueError
-        On an empty name or one with other characters.
-    """
-    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
-        raise ValueError(f"figure name must be letters, digits, '-' or '_', got {name!r}")
-    out = figures_dir()
-    png = out / f"{name}.png"
-    _save_atomically(fig, png, dpi=150, metadata={"Software": f"matplotlib {matplotlib.__version__}"})
-    _save_atomically(fig, out / f"{name}.pdf", metadata={"CreationDate": None, "ModDate": None})
-    return png
 
 
 def _as_1d(values, name):

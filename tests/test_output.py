@@ -1,0 +1,85 @@
+"""dqlib.output: where outputs go, the one atomic writer, deterministic figure files, round-off-proof numbers."""
+
+import os
+
+import numpy as np
+import pytest
+
+from dqlib import output
+
+
+def test_output_dir_rules(tmp_path, monkeypatch):
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", str(tmp_path / "chosen"))
+    assert output.output_dir() == tmp_path / "chosen" and (tmp_path / "chosen").is_dir()
+    monkeypatch.delenv("DQLIB_OUTPUT_DIR")
+    (tmp_path / "book").mkdir()
+    (tmp_path / "_config.yml").write_text("title: t\n")
+    monkeypatch.chdir(tmp_path / "book")
+    assert output.output_dir() == tmp_path / "_build" / "outputs"   # never the committed figures/
+    assert output.committed_dir() == tmp_path / "figures"
+    elsewhere = tmp_path.parent / (tmp_path.name + "-elsewhere")
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert output.output_dir() == elsewhere / "dqlib-outputs"
+    with pytest.raises(FileNotFoundError, match="_config.yml"):
+        output.committed_dir()
+
+
+def test_write_atomic_writes_text_and_bytes_with_open_permissions(tmp_path):
+    path = output.write_atomic(tmp_path / "sub" / "a.txt", "α\n")
+    assert path.read_bytes() == "α\n".encode()
+    output.write_atomic(path, b"\x00\x01")
+    assert path.read_bytes() == b"\x00\x01"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
+    with pytest.raises(TypeError, match="str or bytes"):
+        output.write_atomic(path, 3)
+    assert os.listdir(path.parent) == ["a.txt"]
+
+
+def test_write_atomic_cleans_up_when_the_write_fails(tmp_path, monkeypatch):
+    path = tmp_path / "a.txt"
+    path.write_text("old")
+
+    def broken(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", broken)
+    with pytest.raises(KeyboardInterrupt):
+        output.write_atomic(path, "new")
+    assert path.read_text() == "old"
+    assert os.listdir(tmp_path) == ["a.txt"]
+
+
+def test_save_figure_is_deterministic_and_stamp_free(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", str(tmp_path))
+    files = []
+    for _ in range(2):
+        fig = Figure(figsize=(3, 2))
+        fig.add_subplot().plot(np.linspace(0, 1, 50) ** 2)
+        png = output.save_figure(fig, "fig_test")
+        files.append((png.read_bytes(), png.with_suffix(".pdf").read_bytes()))
+    assert png == tmp_path / "fig_test.png"
+    assert files[0] == files[1]
+    png_bytes, pdf_bytes = files[0]
+    assert b"Software" not in png_bytes and b"matplotlib" not in png_bytes.lower()
+    for stamp in (b"CreationDate", b"ModDate", b"Producer", b"Creator"):
+        assert stamp not in pdf_bytes
+    assert sorted(os.listdir(tmp_path)) == ["fig_test.pdf", "fig_test.png"]
+
+
+@pytest.mark.parametrize("name", ["", "a b", "../x", "fig.png", None])
+def test_bad_figure_names_are_rejected(tmp_path, monkeypatch, name):
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", str(tmp_path))
+    with pytest.raises(ValueError, match="figure name"):
+        output.save_figure(None, name)
+
+
+def test_fmt_never_prints_a_negative_zero():
+    assert output.fmt(-0.0) == output.fmt(-1e-17) == output.fmt(3e-13) == "0"
+    assert output.fmt(np.array([1.0, -2e-18, 2.5]), 3) == "[1, 0, 2.5]"
+    assert output.fmt(0.00130019, 3) == "0.0013"
+    assert output.fmt(-0.5) == "-0.5"
