@@ -1,9 +1,11 @@
 # The companion's two commands:
 #   make book   build the HTML book into _build/html (notebooks executed through the cache)
-#   make test   unit tests + doctests, nbval over every notebook, strict book build (forced execution),
-#               and a headless-Chromium check of the built pages
-# Both create the virtual environment .venv from requirements.txt when it is missing.
-# Other targets: make env | notebooks | notebook NB=05_experiment | clean | distclean | help
+#   make test   unit tests + doctests, nbval over every notebook (reverse order, each alone), strict book build
+#               (forced execution), its figures and ledger against the committed ones, a headless-Chromium
+#               check of the built pages, and a check that no tracked file was modified
+# Both create the virtual environment .venv from requirements.txt when it is missing; neither writes a tracked
+# file (outputs go to _build/outputs). make figures refreshes the committed figures/ from a strict build.
+# Other targets: make env | figures | notebooks | notebook NB=05_experiment | clean | distclean | help
 
 SHELL := /bin/bash
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -13,6 +15,11 @@ STAMP := $(VENV)/.companion-installed
 BUILD := _build
 JB_STRICT := -W -n --keep-going
 CELL_TIMEOUT := 600
+# Warnings are errors in the kernels the book build starts (nbval's get it from conftest.py): overflow, invalid
+# value and divide by zero raise instead of printing to stderr. Printed NaNs and stderr are refused afterwards.
+JB_ENV := PYTHONWARNINGS=error::RuntimeWarning
+CHECK_BUILT := $(BIN)/python tools/check_outputs.py --fresh $(BUILD)/jupyter_execute
+OUTPUTS := $(BUILD)/outputs
 
 # Numbers must not drift with the machine: one BLAS/OpenMP thread, no GUI backend.
 export OMP_NUM_THREADS := 1
@@ -26,10 +33,11 @@ export PYDEVD_DISABLE_FILE_VALIDATION := 1
 BOOK_REPOSITORY_URL ?=
 export BOOK_REPOSITORY_URL
 
-.PHONY: help env book test test-unit test-notebooks test-book test-browser notebooks notebook clean distclean
+.PHONY: help env book figures test test-unit test-notebooks test-book test-outputs test-browser test-tree \
+	notebooks notebook clean distclean
 
 help:
-	@sed -n '1,8p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '1,10p' Makefile | sed 's/^# \{0,1\}//'
 
 # ---------------------------------------------------------------------------------------------------------
 # Environment: .venv from requirements.txt (every pin exact), then dqlib itself, editable, without deps.
@@ -53,7 +61,7 @@ book: $(STAMP)
 	@rm -rf $(BUILD)/html $(BUILD)/.doctrees $(BUILD)/jupyter_execute
 	@$(BIN)/python tools/book_config.py $(BUILD)/config/_config.yml
 	@start=$$(date +%s); \
-	if $(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT); then \
+	if $(JB_ENV) $(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT) && $(CHECK_BUILT); then \
 	  echo; echo "==== make book: built in $$(( $$(date +%s) - start )) s ===="; \
 	  echo "Open file://$(CURDIR)/$(BUILD)/html/index.html"; \
 	else \
@@ -63,14 +71,15 @@ book: $(STAMP)
 
 # ---------------------------------------------------------------------------------------------------------
 # The tests. Every step runs even when an earlier one fails, then a summary is printed; the exit status is
-# non-zero when any step failed.
-TEST_STEPS := test-unit test-notebooks test-book test-browser
+# non-zero when any step failed. The steps run as sub-makes with the environment stamp taken as up to date
+# (-o: `test` itself depends on it, and make does not pass -o down).
+TEST_STEPS := test-unit test-notebooks test-book test-outputs test-browser test-tree
 
 test: $(STAMP)
 	@status=0; passed=0; failed=0; summary=""; \
 	for step in $(TEST_STEPS); do \
 	  start=$$(date +%s); \
-	  if $(MAKE) --no-print-directory $$step; then result=PASS; passed=$$((passed+1)); \
+	  if $(MAKE) --no-print-directory -o $(STAMP) $$step; then result=PASS; passed=$$((passed+1)); \
 	  else result=FAIL; failed=$$((failed+1)); status=1; fi; \
 	  summary="$$summary$$(printf '\n  %-16s %s  (%d s)' $$step $$result $$(( $$(date +%s) - start )))"; \
 	done; \
@@ -83,8 +92,11 @@ test-unit: $(STAMP)
 	@$(BIN)/python -m pytest -q -p no:cacheprovider tests && \
 	$(BIN)/python -m pytest -q -p no:cacheprovider --doctest-modules dqlib
 
+# conftest.py runs the notebooks in reverse order, each in a fresh kernel with its own empty DQLIB_OUTPUT_DIR
+# (none can read what another wrote), turns RuntimeWarnings into errors, and compares printed numbers to their
+# printed precision (tools/printed_numbers.py).
 test-notebooks: $(STAMP)
-	@echo; echo "==== nbval: re-execute every notebook in book/ and compare with the stored outputs ===="
+	@echo; echo "==== nbval: re-execute every notebook in book/ alone, in reverse order, and compare with the stored outputs ===="
 	@$(BIN)/python -m pytest -q -p no:cacheprovider --nbval --nbval-current-env \
 	  --nbval-cell-timeout=$(CELL_TIMEOUT) --nbval-sanitize-with tests/nbval_sanitize.cfg book/
 
@@ -93,8 +105,26 @@ test-book: $(STAMP)
 	@rm -rf $(BUILD)
 	@$(BIN)/python tools/book_config.py $(BUILD)/config/_config.yml --execute force
 	@start=$$(date +%s); \
-	$(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT) && \
+	$(JB_ENV) $(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT) && $(CHECK_BUILT) && \
 	echo "book built in $$(( $$(date +%s) - start )) s"
+
+# What the strict build drew and recorded, against the committed copies, by what they show (RMS tolerance for
+# figures, 6 significant digits for the ledger); `make figures` refreshes the committed copies.
+test-outputs: $(STAMP)
+	@echo; echo "==== outputs of the strict build ($(OUTPUTS)) against the committed figures/ ===="
+	@$(BIN)/python tools/compare_outputs.py $(OUTPUTS) figures
+
+test-tree:
+	@echo; echo "==== no tracked file modified by the build or the tests ===="
+	@if ! git rev-parse --is-inside-work-tree >/dev/null 2>&1; then echo "not a git checkout: skipped"; \
+	elif [ -n "$$(git status --porcelain --untracked-files=no)" ]; then \
+	  git status --porcelain --untracked-files=no; echo "tracked files were modified (see above)"; exit 1; \
+	else echo "git status: clean"; fi
+
+# The committed figures and ledger: exactly the outputs of a strict build (the only target that writes them).
+figures: $(STAMP)
+	@$(MAKE) --no-print-directory -o $(STAMP) test-book
+	@$(BIN)/python tools/compare_outputs.py --refresh $(OUTPUTS) figures
 
 test-browser: $(STAMP)
 	@echo; echo "==== headless Chromium over $(BUILD)/html: MathJax typeset, images load, links resolve, no network ===="

@@ -12,11 +12,17 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
+STRICT = ["PYTHONWARNINGS=error::RuntimeWarning", "jupyter-book build", "-W -n --keep-going",
+          "tools/check_outputs.py --fresh _build/jupyter_execute"]
 STEPS = {
     "test-unit": ["pytest", "--doctest-modules dqlib"],
     "test-notebooks": ["--nbval", "--nbval-sanitize-with tests/nbval_sanitize.cfg", "book/"],
-    "test-book": ["jupyter-book build", "-W -n --keep-going", "--execute force"],
+    "test-book": [*STRICT, "--execute force"],
+    "test-outputs": ["tools/compare_outputs.py _build/outputs figures"],
     "test-browser": ["tests/browser/check_book.py"],
+    "test-tree": ["git status --porcelain --untracked-files=no"],
+    "book": STRICT,
+    "figures": [*STRICT, "--execute force", "tools/compare_outputs.py --refresh _build/outputs figures"],
     "notebooks": ["tools/execute_notebooks.py"],
 }
 
@@ -34,4 +40,19 @@ def test_each_make_step_runs_its_command(step):
 def test_make_test_runs_every_step():
     text = (ROOT / "Makefile").read_text()
     line = next(l for l in text.splitlines() if l.startswith("TEST_STEPS :="))
-    assert line.split(":=")[1].split() == ["test-unit", "test-notebooks", "test-book", "test-browser"]
+    assert line.split(":=")[1].split() == ["test-unit", "test-notebooks", "test-book", "test-outputs",
+                                           "test-browser", "test-tree"]
+
+
+def test_sub_makes_never_rebuild_the_environment():
+    # make does not pass -o down: every recursive call must take the stamp as up to date itself.
+    text = (ROOT / "Makefile").read_text()
+    calls = [l for l in text.splitlines() if "$(MAKE)" in l]
+    assert calls and all("-o $(STAMP)" in l for l in calls), calls
+
+
+def test_ci_runs_the_readmes_test_command():
+    assert "make test" in (ROOT / "README.md").read_text()
+    commands = [l.strip() for l in (ROOT / ".ci" / "run").read_text().splitlines()
+                if l.strip() and not l.lstrip().startswith("#")]
+    assert commands[-1] == "make test"

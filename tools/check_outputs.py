@@ -1,14 +1,15 @@
 """Refuse notebook outputs a reader must not see, or that flip with the CPU's round-off.
 
-    python tools/check_outputs.py [NOTEBOOK_OR_DIR ...]     (default: book/)
+    python tools/check_outputs.py [--fresh] [NOTEBOOK_OR_DIR ...]     (default: book/)
 
-Checks every code-cell output of the given notebooks (stored ones in book/, or the executed copies the book
-build leaves in _build/jupyter_execute/) and fails, naming notebook and cell, on
+Checks every code-cell output of the given notebooks (stored ones in book/, or with ``--fresh`` the executed
+copies the book build leaves in _build/jupyter_execute/) and fails, naming notebook and cell, on
 
 * a stream written to stderr (a warning, a traceback or a solver's chatter that reached the page);
 * a printed NaN (``nan``, ``NaN``, ``-nan``): a number the computation lost;
 * a printed negative zero (``-0.``, ``-0.0``, ``-0.000``): its sign is round-off, and NumPy widens every column
-  of an array when one entry has it (print with dqlib.output.fmt, or clean the array, instead).
+  of an array when one entry has it (print with dqlib.output.fmt, or clean the array, instead). Stored outputs
+  only: in a fresh run on another CPU a ``-0.`` is exactly the round-off nbval's comparison tolerates.
 
 Exit status 1 when anything is found. Used by ``make test`` on the stored notebooks (tests/test_book_sanitize.py)
 and after the strict build on what the build produced.
@@ -36,8 +37,8 @@ def output_texts(output):
             yield mime, "".join(value) if isinstance(value, list) else str(value)
 
 
-def problems(path):
-    """Human-readable findings for one notebook file."""
+def problems(path, fresh=False):
+    """Human-readable findings for one notebook file (``fresh``: not the negative-zero rule)."""
     found = []
     notebook = json.loads(Path(path).read_text(encoding="utf8"))
     cells = [c for c in notebook.get("cells", []) if c.get("cell_type") == "code"]
@@ -49,7 +50,7 @@ def problems(path):
             if output.get("output_type") == "error":
                 found.append(f"cell {number}: stored error {output.get('ename')}")
             for kind, text in output_texts(output):
-                for pattern, what in ((NAN, "a NaN"), (NEGATIVE_ZERO, "a negative zero")):
+                for pattern, what in ((NAN, "a NaN"), (NEGATIVE_ZERO, "a negative zero"))[:1 if fresh else 2]:
                     match = pattern.search(text)
                     if match:
                         context = text[max(match.start() - 40, 0):match.end() + 40]
@@ -68,12 +69,13 @@ def notebooks(args):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("paths", nargs="*", type=Path)
+    parser.add_argument("--fresh", action="store_true", help="outputs of a fresh run: stderr and NaN only")
     args = parser.parse_args(argv)
     paths = notebooks(args.paths)
     if not paths:
         print(f"no notebooks under {', '.join(map(str, args.paths))}", file=sys.stderr)
         return 1
-    bad = {str(p): problems(p) for p in paths}
+    bad = {str(p): problems(p, args.fresh) for p in paths}
     bad = {p: f for p, f in bad.items() if f}
     for path, found in bad.items():
         print(f"{path}:", *("  " + f for f in found), sep="\n")
