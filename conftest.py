@@ -8,7 +8,8 @@ setting them here too covers a plain ``pytest`` run by hand.
 Three more rules for nbval runs (``pytest --nbval book/``), each a hook below:
 
 * warnings are errors in the kernels: ``PYTHONWARNINGS=error::RuntimeWarning`` (overflow, invalid value,
-  divide by zero, SciPy's LinAlgWarning) is inherited by every kernel, so such a warning fails its cell;
+  divide by zero, SciPy's LinAlgWarning) is inherited by every kernel, so such a warning fails its cell; a
+  cell that writes to stderr or prints a NaN fails too, whatever its stored output says;
 * outputs are compared by what they print, not byte for byte: nbval's sanitized strings compare through
   ``tools/printed_numbers.py`` (same text, numbers to their printed precision; see tests/nbval_sanitize.cfg);
 * every notebook runs alone: in reverse file order, each in a fresh kernel with its own empty
@@ -40,6 +41,7 @@ for _name, _value in _DETERMINISTIC_ENV.items():
 os.environ["PYTHONWARNINGS"] = KERNEL_WARNINGS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "tools"))
+import check_outputs  # noqa: E402
 import printed_numbers  # noqa: E402
 
 
@@ -100,3 +102,13 @@ def pytest_runtest_setup(item):
         return
     nb._dqlib_output_dir = tempfile.mkdtemp(prefix=Path(str(nb.fspath)).stem + "-", dir=root)
     os.environ["DQLIB_OUTPUT_DIR"] = nb._dqlib_output_dir
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    result = yield
+    if _notebook_of(item) is not None:
+        found = check_outputs.output_problems(getattr(item, "test_outputs", None) or [], fresh=True)
+        if found:
+            raise AssertionError(f"{item.nodeid}: " + "; ".join(found))
+    return result

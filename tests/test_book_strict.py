@@ -3,9 +3,12 @@
 Each test builds a tiny book in a temporary folder with the same command and configuration as ``make test``
 (``jupyter-book build`` with the Makefile's ``JB_STRICT`` flags, and ``_config.yml`` derived by
 ``tools/book_config.py --execute force``), then checks the exit status. A good tiny book must build; a notebook
-that raises, a broken cross-reference and a missing citation must each fail the build.
+that raises, a broken cross-reference, a missing citation, a missing image, a RuntimeWarning, a printed NaN and
+output on stderr must each fail the build (the last two through ``tools/check_outputs.py --fresh``, which the
+Makefile runs on what the build executed).
 """
 
+import os
 import re
 import subprocess
 import sys
@@ -33,11 +36,20 @@ BIB = textwrap.dedent(
 )
 
 
+def make_variable(name):
+    match = re.search(rf"^{name}\s*:=\s*(.+)$", (ROOT / "Makefile").read_text(), flags=re.MULTILINE)
+    assert match, f"Makefile must define {name}"
+    return match.group(1).split()
+
+
 def strict_flags():
     """The strict flags exactly as the Makefile passes them."""
-    match = re.search(r"^JB_STRICT\s*:=\s*(.+)$", (ROOT / "Makefile").read_text(), flags=re.MULTILINE)
-    assert match, "Makefile must define JB_STRICT"
-    return match.group(1).split()
+    return make_variable("JB_STRICT")
+
+
+def strict_env():
+    """The environment the Makefile gives the build (JB_ENV: NAME=value words)."""
+    return dict(word.split("=", 1) for word in make_variable("JB_ENV"))
 
 
 def notebook(source):
@@ -60,14 +72,20 @@ def build_tiny_book(tmp_path, intro_md, page_nb=None):
     (tmp_path / "_toc.yml").write_text(yaml.safe_dump(toc), encoding="utf8")
     (tmp_path / "references.bib").write_text(BIB, encoding="utf8")
     (tmp_path / "intro.md").write_text(intro_md, encoding="utf8")
+    env = {**{k: v for k, v in os.environ.items() if k != "PYTHONWARNINGS"}, **strict_env()}  # the Makefile's, not conftest's
     result = subprocess.run(
         [str(JUPYTER_BOOK), "build", str(tmp_path), *strict_flags()],
         capture_output=True,
         text=True,
         timeout=300,
         cwd=tmp_path,
+        env=env,
     )
-    return result.returncode, result.stdout + result.stderr
+    if result.returncode != 0:
+        return result.returncode, result.stdout + result.stderr
+    check = subprocess.run([sys.executable, str(ROOT / "tools" / "check_outputs.py"), "--fresh",
+                            str(tmp_path / "_build" / "jupyter_execute")], capture_output=True, text=True)
+    return check.returncode, result.stdout + result.stderr + check.stdout + check.stderr
 
 
 GOOD_INTRO = textwrap.dedent(
@@ -121,3 +139,24 @@ def test_missing_equation_label_fails_the_build(tmp_path, label):
     code, output = build_tiny_book(tmp_path, intro)
     assert code != 0
     assert label in output
+
+
+def test_missing_image_fails_the_build(tmp_path):
+    intro = GOOD_INTRO + "\n![a picture](no-such-picture.png)\n"
+    code, output = build_tiny_book(tmp_path, intro)
+    assert code != 0
+    assert "no-such-picture.png" in output
+
+
+@pytest.mark.parametrize("source, message", [
+    ("import numpy as np\nnp.float64(1e308) * 10", "overflow"),                  # RuntimeWarning -> error
+    ("import numpy as np\nnp.log(np.zeros(1))", "divide by zero"),
+    ("import numpy as np\nprint(np.sqrt(-np.ones(1)))", "invalid value"),
+    ("print(float('nan'))", "prints a NaN"),
+    ("import sys\nprint('solver chatter', file=sys.stderr)", "writes to stderr"),
+    ("import warnings\nwarnings.warn('careful', RuntimeWarning)", "careful"),
+])
+def test_warnings_nan_and_stderr_fail_the_build(tmp_path, source, message):
+    code, output = build_tiny_book(tmp_path, GOOD_INTRO, notebook(source))
+    assert code != 0
+    assert message in output

@@ -37,25 +37,30 @@ def output_texts(output):
             yield mime, "".join(value) if isinstance(value, list) else str(value)
 
 
-def problems(path, fresh=False):
-    """Human-readable findings for one notebook file (``fresh``: not the negative-zero rule)."""
+def output_problems(outputs, fresh=False):
+    """Findings for one cell's outputs (dicts as in a notebook file); ``fresh``: not the negative-zero rule."""
     found = []
+    rules = ((NAN, "a NaN"), (NEGATIVE_ZERO, "a negative zero"))[:1 if fresh else 2]
+    for output in outputs:
+        if output.get("output_type") == "stream" and output.get("name") == "stderr":
+            found.append(f"writes to stderr: {''.join(output.get('text', ''))[:200]!r}")
+            continue
+        if output.get("output_type") == "error":
+            found.append(f"stored error {output.get('ename')}")
+        for kind, text in output_texts(output):
+            for pattern, what in rules:
+                match = pattern.search(text)
+                if match:
+                    found.append(f"{kind} prints {what}: {text[max(match.start() - 40, 0):match.end() + 40]!r}")
+    return found
+
+
+def problems(path, fresh=False):
+    """Findings for one notebook file, each prefixed with its code cell's number."""
     notebook = json.loads(Path(path).read_text(encoding="utf8"))
     cells = [c for c in notebook.get("cells", []) if c.get("cell_type") == "code"]
-    for number, cell in enumerate(cells):
-        for output in cell.get("outputs", []):
-            if output.get("output_type") == "stream" and output.get("name") == "stderr":
-                found.append(f"cell {number}: writes to stderr: {''.join(output.get('text', ''))[:120]!r}")
-                continue
-            if output.get("output_type") == "error":
-                found.append(f"cell {number}: stored error {output.get('ename')}")
-            for kind, text in output_texts(output):
-                for pattern, what in ((NAN, "a NaN"), (NEGATIVE_ZERO, "a negative zero"))[:1 if fresh else 2]:
-                    match = pattern.search(text)
-                    if match:
-                        context = text[max(match.start() - 40, 0):match.end() + 40]
-                        found.append(f"cell {number}: {kind} prints {what}: {context!r}")
-    return found
+    return [f"cell {number}: {finding}" for number, cell in enumerate(cells)
+            for finding in output_problems(cell.get("outputs", []), fresh)]
 
 
 def notebooks(args):
