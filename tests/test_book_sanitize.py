@@ -132,23 +132,32 @@ def test_numpy_printing_of_round_off_noise(printer, shape):
 
 
 def test_nbval_compare_outputs_uses_the_printed_comparison():
-    # nbval's own compare_outputs, with the sanitize method conftest.py installs: a widened -0. column passes,
-    # a changed number fails (and nbval reports it).
-    from conftest import printed_numbers as installed   # the module the hook wraps nbval's strings in
+    # nbval's own compare_outputs, with the sanitize method conftest.py installs for --nbval runs: a widened
+    # -0. column passes, a changed number fails (and nbval reports it).
+    import conftest
 
-    assert installed.Printed is printed_numbers.Printed or installed.Printed.__name__ == "Printed"
-    cell = SimpleNamespace(parent=SimpleNamespace(skip_compare=("metadata", "execution_count"),
-                                                  sanitize_patterns=dict(PATTERNS)),
-                           colors=SimpleNamespace(OKBLUE="", FAIL="", ENDC=""), comparison_traceback=[])
-    cell.sanitize = lambda s: printed_numbers.Printed(IPyNbCell.sanitize(cell, s)) if isinstance(s, str) else s
-    cell.format_output_compare = lambda key, left, right: cell.comparison_traceback.append((key, left, right))
+    config = SimpleNamespace(option=SimpleNamespace(nbval=True, nbval_lax=False))
+    regex_only = IPyNbCell.sanitize
+    try:
+        conftest.pytest_configure(config)
+        assert IPyNbCell.sanitize is not regex_only
+        cell = SimpleNamespace(parent=SimpleNamespace(skip_compare=("metadata", "execution_count"),
+                                                      sanitize_patterns=dict(PATTERNS)),
+                               colors=SimpleNamespace(OKBLUE="", FAIL="", ENDC=""), comparison_traceback=[])
+        cell.sanitize = lambda s: IPyNbCell.sanitize(cell, s)
+        cell.format_output_compare = lambda key, left, right: cell.comparison_traceback.append((key, left, right))
 
-    def stream(text):
-        return [SimpleNamespace(output_type="stream", name="stdout", text=text)]
+        def stream(text):
+            return [SimpleNamespace(output_type="stream", name="stdout", text=text)]
 
-    assert IPyNbCell.compare_outputs(cell, stream("[0. 0. 1.]\n"), stream("[-0.  0.  1.]\n"))
-    assert not IPyNbCell.compare_outputs(cell, stream("[0. 0. 1.]\n"), stream("[0. 0. 2.]\n"))
-    assert cell.comparison_traceback
+        assert IPyNbCell.compare_outputs(cell, stream("[0. 0. 1.] at 0x7f3a5c2b1e80\n"),
+                                         stream("[-0.  0.  1.] at 0x55d0c0ffee00\n"))
+        assert not cell.comparison_traceback
+        assert not IPyNbCell.compare_outputs(cell, stream("[0. 0. 1.]\n"), stream("[0. 0. 2.]\n"))
+        assert cell.comparison_traceback
+    finally:
+        IPyNbCell.sanitize = regex_only
+        conftest.pytest_unconfigure(config)
 
 
 # --- every float stored in book/, perturbed --------------------------------------------------------------------

@@ -41,8 +41,7 @@ ABSOLUTE = 1e-10    # |x| below this is round-off of an exact zero at the book's
 
 # A number not glued to a word or to a decimal point: sign, mantissa, optional exponent.
 NUMBER = re.compile(r"(?<![\w.])([-+]?)(\d+\.\d*|\.\d+|\d+)([eE][-+]?\d+)?(?![\w.])")
-_SPACES = re.compile(r"[ \t]+")
-_OPEN, _CLOSE = "[(", "])"
+_OPEN, _CLOSE = ("[", "("), ("]", ")")
 
 
 def quantum(token):
@@ -71,28 +70,18 @@ def same_number(a, b):
 def split(text):
     """``(skeleton, numbers)`` of a printed text: see the module docstring."""
     numbers = [m.group(0) for m in NUMBER.finditer(text)]
-    skeleton = NUMBER.sub("#", text)
-    out, depth, pos = [], 0, 0
-    for match in re.finditer(r"\s+", skeleton):
-        out.append(skeleton[pos:match.start()])
-        out.append(match.group(0))
-        pos = match.end()
-    out.append(skeleton[pos:])
-    # out alternates text, whitespace, text, ...: normalise the whitespace by the bracket depth before it.
-    pieces = []
-    for k, piece in enumerate(out):
-        if k % 2 == 0:
-            pieces.append(piece)
-            for ch in piece:
-                depth = depth + 1 if ch in _OPEN else max(depth - 1, 0) if ch in _CLOSE else depth
-            continue
-        before, after = out[k - 1], out[k + 1] if k + 1 < len(out) else ""
-        if depth > 0:
-            glued = (before[-1:] in tuple(_OPEN)) or (after[:1] in tuple(_CLOSE))
-            pieces.append("" if glued else " ")
-        else:
-            pieces.append("\n" * piece.count("\n") if "\n" in piece else " ")
-    return "".join(pieces), numbers
+    parts = re.split(r"(\s+)", NUMBER.sub("#", text))      # text, whitespace, text, ..., text
+    depth = 0
+    for k in range(0, len(parts), 2):
+        for ch in parts[k]:
+            depth = depth + 1 if ch in _OPEN else max(depth - 1, 0) if ch in _CLOSE else depth
+        if k + 1 < len(parts):       # the whitespace after parts[k], at the bracket depth reached there
+            if depth > 0:
+                glued = parts[k][-1:] in _OPEN or parts[k + 2][:1] in _CLOSE
+                parts[k + 1] = "" if glued else " "
+            else:
+                parts[k + 1] = "\n" * parts[k + 1].count("\n") or " "
+    return "".join(parts), numbers
 
 
 def same_output(a, b):
