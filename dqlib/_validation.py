@@ -10,20 +10,20 @@ The checkers are plain NumPy (``np.isfinite(x).all()`` costs about a
 microsecond on a short vector, well inside the per-call budget of the
 kinematics).
 
-=============================  ===============================================
-checker                        returns
-=============================  ===============================================
-:func:`as_array`               float array, finite, optional trailing size
-:func:`check_shape`            float array of a given shape (``None`` = any)
-:func:`as_dual_quaternion`     ``(..., 8)`` float array
-:func:`as_quaternion`          ``(..., 4)`` float array
+===============================  ===============================================
+checker                          returns
+===============================  ===============================================
+:func:`as_array`                 float array, finite, optional trailing size
+:func:`check_shape`              float array of a given shape (``None`` = any)
+:func:`as_dual_quaternion`       ``(..., 8)`` float array
+:func:`as_quaternion`            ``(..., 4)`` float array
 :func:`as_unit_dual_quaternion`  ``(..., 8)`` unit dual quaternions
-:func:`as_disturbance_matrix`  ``(rows, m)`` from ``(rows,)`` or ``(rows, m)``
-:func:`as_gain_matrix`         a new ``(n, n)`` float array
-:func:`as_times`               strictly increasing finite 1-D time grid
-:func:`as_positive_scalar`     a finite Python float ``> lower``
-:func:`as_broadcast_shape`     the common leading shape of several arrays
-=============================  ===============================================
+:func:`as_disturbance_matrix`    ``(rows, m)`` from ``(rows,)`` or ``(rows, m)``
+:func:`as_gain_matrix`           a new ``(n, n)`` float array
+:func:`as_times`                 strictly increasing finite 1-D time grid
+:func:`as_positive_scalar`       a finite Python float ``> lower``
+:func:`as_broadcast_shape`       the common leading shape of several arrays
+===============================  ===============================================
 """
 
 import math
