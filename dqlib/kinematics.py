@@ -345,7 +345,8 @@ class SerialManipulator:
         n = self._theta.shape[0]
         if q.shape[-1] != n:
             raise ValueError(f"q must have shape (..., {n}) for {self._name}, got shape {q.shape}")
-        return q.shape[:-1], np.ascontiguousarray(q.reshape(-1, n))
+        flat = q.reshape(-1, n)
+        return q.shape[:-1], flat if flat.flags.c_contiguous else np.ascontiguousarray(flat)
 
     def fkm(self, q):
         """End-effector pose ``x_m = base x_1^0 ... x_n^{n-1} effector`` (Section III).
@@ -367,7 +368,7 @@ class SerialManipulator:
         batch, flat = self._configurations(q)
         x = np.empty((flat.shape[0], 8))
         chain_poses(flat, self._dh, self._model, self._modified, x)
-        return x.reshape(batch + (8,))
+        return x[0] if not batch else x.reshape(batch + (8,))
 
     def pose_jacobian(self, q):
         """Analytical Jacobian ``J = d vec(x_m) / d theta`` of eq. (2), in closed form.
@@ -419,4 +420,6 @@ class SerialManipulator:
         x = np.empty((flat.shape[0], 8))
         jac = np.empty((flat.shape[0], 8, n))
         chain_poses_jacobians(flat, self._dh, self._model, self._modified, x, jac)
+        if not batch:
+            return x[0], jac[0]
         return x.reshape(batch + (8,)), jac.reshape(batch + (8, n))
