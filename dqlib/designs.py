@@ -17,17 +17,19 @@ implement is ``P^-1 G``.
 
 *Theorem 2.*  The proof's ``K'`` is chosen as eq. (12),
 ``K' = (B_w B_w^T / gamma^2 + M) / 2``; the Schur complement of (9) becomes
-``I - P M P < 0`` (eq. (13)), which the ARE (11) with ``A = 0``,
-``C = alpha I`` gives as ``P M P = alpha I > I`` for ``alpha > 1``.  The
-applied gain is ``K = K' P`` (the theorem's ``K-bar``).
+``I - P M P < 0`` (eq. (13)), which the ARE (11) with ``A_ARE = 0``,
+``C_ARE = c I`` gives as ``P M P = c I > I`` for ``c > 1`` (the paper's
+``alpha``; :func:`are_gain` calls it ``c_are``).  The applied gain is
+``K = K' P`` (the theorem's ``K-bar``).
 
 *Corollary 1.*  With ``M = sigma I`` the proof solves ``sigma P P = alpha^2 I``
-(``alpha`` squared, not the ``alpha I`` of Theorem 2), so ``P = alpha /
+(``alpha`` squared, not Theorem 2's ``alpha I``), so ``P = alpha /
 sqrt(sigma) I`` and eq. (15).  Eq. (14) as printed is this ``alpha^2``
 version.  To keep one meaning per name, :func:`are_gain` calls Theorem 2's
 scalar ``c_are`` (``C_ARE = c_are I``) and :func:`closed_form_gain` calls
 Corollary 1's ``alpha`` (it enters the gain linearly):
-``closed_form_gain(Bw, gamma, alpha).K == are_gain(Bw, gamma, alpha**2, sigma_hat I).K``.  The "norm" minimised over
+``closed_form_gain(Bw, gamma, alpha).K == are_gain(Bw, gamma, alpha**2, sigma_hat I).K``.
+The "norm" minimised over
 ``sigma`` is the Frobenius norm (the paper writes ``||.||_2`` and says
 Frobenius); the intermediate trace line prints ``sigma^2 I / gamma^2`` where
 ``sigma^2 I`` is meant, and the final formula is right.
@@ -40,7 +42,7 @@ import numpy as np
 from ._validation import as_disturbance_matrix, as_positive_scalar, check_shape
 
 __all__ = ["Certificate", "Design", "lmi_gain", "are_gain", "closed_form_gain", "sigma_hat",
-           "closed_form_gain_norm", "lmi_matrix", "verify_lmi", "CHECK_TOLERANCE"]
+           "closed_form_gain_norm", "lmi_matrix", "verify_lmi", "CHECK_TOLERANCE", "MIN_REL_TOL"]
 
 #: Relative tolerance of the independent checks of a returned certificate:
 #: eigenvalues are computed to about ``n eps ||A||``; ``2**10 eps`` leaves room
