@@ -111,6 +111,11 @@ def _haminus8(x):
 def _mul(a, b):
     # The compiled product (dqlib._kernels.dq_mul_many): 10-20x faster than H+(a) vec(b) in NumPy
     # on a batch; the NumPy form is the reference in the tests.
+    if a.ndim == 1 and b.ndim == 1 and a.dtype == _FLOAT and b.dtype == _FLOAT:
+        # one product (already checked by the caller): (1, 8) views, no broadcasting or copies
+        out = np.empty((1, 8))
+        dq_mul_many(a.reshape(1, 8), b.reshape(1, 8), out)
+        return out[0]
     if a.shape == b.shape:
         shape = a.shape[:-1]
     else:
