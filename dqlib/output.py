@@ -127,7 +127,7 @@ def write_atomic(path, data):
     # thread), so the temporary file is removed; then the signal is re-delivered to the previous handler.
     in_main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main else None
-    tmp = None
+    tmp, terminated = None, False
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as handle:
@@ -136,15 +136,14 @@ def write_atomic(path, data):
         os.replace(tmp, path)
         tmp = None
     except _Terminated:
-        _remove(tmp)
-        signal.signal(signal.SIGTERM, previous)
-        in_main = False
-        os.kill(os.getpid(), signal.SIGTERM)
-        raise InterruptedError(f"SIGTERM while writing {path}; it was left as it was") from None
+        terminated = True
     finally:
         _remove(tmp)
-        if in_main:
-            signal.signal(signal.SIGTERM, previous)
+        if in_main:     # None: the previous handler was not set from Python (the default, then)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+    if terminated:
+        os.kill(os.getpid(), signal.SIGTERM)
+        raise InterruptedError(f"SIGTERM while writing {path}; it was left as it was")
     return path
 
 
