@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
 import check_outputs  # noqa: E402
 import printed_numbers  # noqa: E402
-from printed_numbers import NUMBER, quantum, same_output  # noqa: E402
+from printed_numbers import NUMBER, quantum  # noqa: E402
 
 CFG = (ROOT / "tests" / "nbval_sanitize.cfg").read_text(encoding="utf8")
 PATTERNS = get_sanitize_patterns(CFG)

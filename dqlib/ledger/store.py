@@ -163,10 +163,8 @@ def record_claims(claims, path=None):
     written = []
     for claim in claims:
         entry = as_claim(claim).as_dict()
-        entry = {f: _plain(v, f"claim {entry['id']!r}: {f}") for f, v in entry.items()}
-        check_claim(entry)
-        written.append(entry)
-    validate(written)     # duplicates within one call, and the schema, before taking the lock
+        written.append({f: _plain(v, f"claim {entry['id']!r}: {f}") for f, v in entry.items()})
+    validate(written)     # each claim, duplicates within one call, the schema: before taking the lock
     path = Path(path) if path is not None else ledger_path()
     with _locked(path):
         for stale in path.parent.glob(f".{path.name}.*.tmp"):
