@@ -42,7 +42,7 @@ def output_dir():
     """The directory outputs are written to (created if missing).
 
     ``$DQLIB_OUTPUT_DIR`` if set; else ``<book root>/_build/outputs`` when a ``_config.yml`` is found at or
-    above the working directory (see :func:`book_root`); else ``./dqlib-outputs``.
+    above the working directory (see :func:`dqlib.output.book_root`); else ``./dqlib-outputs``.
 
     Returns
     -------

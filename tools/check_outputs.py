@@ -67,7 +67,7 @@ def notebooks(args):
     paths = []
     for arg in args or [ROOT / "book"]:
         arg = Path(arg)
-        paths += sorted(arg.rglob("*.ipynb")) if arg.is_dir() else [arg]
+        paths += sorted(arg.rglob("*.ipynb")) if arg.is_dir() or not arg.exists() else [arg]
     return [p for p in paths if ".ipynb_checkpoints" not in p.parts]
 
 
@@ -77,9 +77,9 @@ def main(argv=None):
     parser.add_argument("--fresh", action="store_true", help="outputs of a fresh run: stderr and NaN only")
     args = parser.parse_args(argv)
     paths = notebooks(args.paths)
-    if not paths:
-        print(f"no notebooks under {', '.join(map(str, args.paths))}", file=sys.stderr)
-        return 1
+    if not paths:       # e.g. a build of Markdown pages only: it executed nothing
+        print(f"no notebooks under {', '.join(map(str, args.paths or ['book']))}: nothing to check")
+        return 0
     bad = {str(p): problems(p, args.fresh) for p in paths}
     bad = {p: f for p, f in bad.items() if f}
     for path, found in bad.items():
