@@ -76,6 +76,7 @@ def test_no_two_patterns_share_a_regex():
         ("ratio 0.00130", "ratio 0.00131"),
         ("2.5e-05", "2.6e-05"),
         ("[0.12345678 1.        ]", "[0.12345679 1.00000001]"),
+        ("the ratio is 0.00130.", "the ratio is 0.00131."),    # at the end of a sentence
     ],
 )
 def test_machine_noise_is_masked(a, b):
@@ -97,6 +98,8 @@ def test_machine_noise_is_masked(a, b):
         ("a\nb", "a b"),                         # newlines outside brackets count
         ("1e-3", "1e-1"),
         ("nan", "0.0"),
+        ("python 3.11.2", "python 3.11.3"),      # not a number: compared as text
+        ("the ratio is 0.00130.", "the ratio is 0.00132."),
     ],
 )
 def test_real_differences_are_kept(a, b):

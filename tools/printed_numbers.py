@@ -40,7 +40,8 @@ RELATIVE = 1e-6     # far above cross-machine round-off (~1e-12 relative), far b
 ABSOLUTE = 1e-10    # |x| below this is round-off of an exact zero at the book's scales (poses ~1, gains ~1e3)
 
 # A number not glued to a word or to a decimal point: sign, mantissa, optional exponent.
-NUMBER = re.compile(r"(?<![\w.])([-+]?)(\d+\.\d*|\.\d+|\d+)([eE][-+]?\d+)?(?![\w.])")
+# A full stop may follow (the end of a sentence), another decimal part may not (a version, "3.11.2").
+NUMBER = re.compile(r"(?<![\w.])([-+]?)(\d+\.\d*|\.\d+|\d+)([eE][-+]?\d+)?(?!\w|\.\d)")
 _OPEN, _CLOSE = ("[", "("), ("]", ")")
 
 
