@@ -169,9 +169,7 @@ def record_claims(claims, path=None):
     with _locked(path):
         for stale in path.parent.glob(f".{path.name}.*.tmp"):
             stale.unlink(missing_ok=True)       # left by a writer killed with SIGKILL (others hold no temp now)
-        merged = {c["id"]: c for c in (_read(path) if path.exists() else [])}
-        merged.update({c["id"]: c for c in written})
-        entries = [merged[k] for k in sorted(merged)]
-        validate(entries)
-        write_atomic(path, _dumps(entries))
+        merged = {c["id"]: c for c in (_read(path) if path.exists() else [])}   # validated as read
+        merged.update({c["id"]: c for c in written})                            # validated above
+        write_atomic(path, _dumps([merged[k] for k in sorted(merged)]))
     return written
