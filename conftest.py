@@ -3,7 +3,8 @@
 Set before numpy, numba or matplotlib is imported anywhere, and inherited by the Jupyter kernels that
 nbval starts, so that numbers do not depend on the machine's core count or display:
 one BLAS/OpenMP thread and matplotlib's non-interactive Agg backend. The Makefile exports the same values;
-setting them here too covers a plain ``pytest`` run by hand.
+setting them here too covers a plain ``pytest`` run by hand. ``DQLIB_OUTPUT_DIR`` points to a temporary
+directory for the session, so nothing a test writes through :mod:`dqlib.output` lands in the checkout.
 
 Three more rules for nbval runs (``pytest --nbval book/``), each a hook below:
 
@@ -54,6 +55,9 @@ def _nbval_active(config):
 
 
 def pytest_configure(config):
+    # Whatever a test writes through dqlib.output goes to a temporary directory, never into the checkout.
+    config._dqlib_output_root = tempfile.mkdtemp(prefix="dqlib-test-outputs-")
+    os.environ["DQLIB_OUTPUT_DIR"] = os.path.join(config._dqlib_output_root, "session")
     if not _nbval_active(config):
         return
     from nbval.plugin import IPyNbCell
@@ -68,7 +72,6 @@ def pytest_configure(config):
 
     sanitize.compares_printed_numbers = True
     IPyNbCell.sanitize = sanitize
-    config._dqlib_output_root = tempfile.mkdtemp(prefix="dqlib-nbval-outputs-")
 
 
 def pytest_unconfigure(config):
@@ -97,10 +100,10 @@ def pytest_collection_modifyitems(session, config, items):
 def pytest_runtest_setup(item):
     # Runs before nbval starts the notebook's kernel (the parent's setup): give it its own empty output dir.
     nb = _notebook_of(item)
-    root = getattr(item.config, "_dqlib_output_root", None)
-    if nb is None or root is None or getattr(nb, "_dqlib_output_dir", None):
+    if nb is None or getattr(nb, "_dqlib_output_dir", None):
         return
-    nb._dqlib_output_dir = tempfile.mkdtemp(prefix=Path(str(nb.fspath)).stem + "-", dir=root)
+    nb._dqlib_output_dir = tempfile.mkdtemp(prefix=Path(str(nb.fspath)).stem + "-",
+                                            dir=item.config._dqlib_output_root)
     os.environ["DQLIB_OUTPUT_DIR"] = nb._dqlib_output_dir
 
 

@@ -9,6 +9,7 @@ re-printed in that format, and the comparison must still pass.
 
 import json
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -134,10 +135,12 @@ def test_numpy_printing_of_round_off_noise(printer, shape):
     assert not match(printer(exact), printer(changed))
 
 
-def test_nbval_compare_outputs_uses_the_printed_comparison():
+def test_nbval_compare_outputs_uses_the_printed_comparison(monkeypatch):
     # nbval's own compare_outputs, with the sanitize method conftest.py installs for --nbval runs: a widened
     # -0. column passes, a changed number fails (and nbval reports it).
     import conftest
+
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", os.environ["DQLIB_OUTPUT_DIR"])   # restored afterwards
 
     config = SimpleNamespace(option=SimpleNamespace(nbval=True, nbval_lax=False))
     regex_only = IPyNbCell.sanitize
