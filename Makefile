@@ -77,6 +77,7 @@ TEST_STEPS := test-unit test-notebooks test-book test-outputs test-browser test-
 
 test: $(STAMP)
 	@status=0; passed=0; failed=0; summary=""; \
+	export TREE_BEFORE="$$($(TREE_STATE))"; \
 	for step in $(TEST_STEPS); do \
 	  start=$$(date +%s); \
 	  if $(MAKE) --no-print-directory -o $(STAMP) $$step; then result=PASS; passed=$$((passed+1)); \
@@ -114,12 +115,15 @@ test-outputs: $(STAMP)
 	@echo; echo "==== outputs of the strict build ($(OUTPUTS)) against the committed figures/ ===="
 	@$(BIN)/python tools/compare_outputs.py $(OUTPUTS) figures
 
+# Tracked files as `make test` found them (TREE_BEFORE, set by `test`: your own uncommitted edits are not the
+# tests' doing) or, run alone, a clean tree; a fresh clone, as in CI, must stay clean.
+TREE_STATE := git status --porcelain --untracked-files=no; git diff HEAD | sha1sum
 test-tree:
 	@echo; echo "==== no tracked file modified by the build or the tests ===="
 	@if ! git rev-parse --is-inside-work-tree >/dev/null 2>&1; then echo "not a git checkout: skipped"; \
-	elif [ -n "$$(git status --porcelain --untracked-files=no)" ]; then \
-	  git status --porcelain --untracked-files=no; echo "tracked files were modified (see above)"; exit 1; \
-	else echo "git status: clean"; fi
+	elif [ "$$($(TREE_STATE))" != "$${TREE_BEFORE-$$(printf '' | sha1sum)}" ]; then \
+	  git status --porcelain --untracked-files=no; echo "tracked files were modified by the build or the tests"; exit 1; \
+	else echo "git status: as before the tests ($$(git status --porcelain --untracked-files=no | wc -l) files edited by you)"; fi
 
 # The committed figures and ledger: exactly the outputs of a strict build (the only target that writes them).
 figures: $(STAMP)
