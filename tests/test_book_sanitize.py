@@ -9,6 +9,7 @@ re-printed in that format, and the comparison must still pass.
 
 import json
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -22,7 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
 import check_outputs  # noqa: E402
 import printed_numbers  # noqa: E402
-from printed_numbers import NUMBER, quantum, same_output  # noqa: E402
+from printed_numbers import NUMBER, quantum  # noqa: E402
 
 CFG = (ROOT / "tests" / "nbval_sanitize.cfg").read_text(encoding="utf8")
 PATTERNS = get_sanitize_patterns(CFG)
@@ -76,6 +77,7 @@ def test_no_two_patterns_share_a_regex():
         ("ratio 0.00130", "ratio 0.00131"),
         ("2.5e-05", "2.6e-05"),
         ("[0.12345678 1.        ]", "[0.12345679 1.00000001]"),
+        ("the ratio is 0.00130.", "the ratio is 0.00131."),    # at the end of a sentence
     ],
 )
 def test_machine_noise_is_masked(a, b):
@@ -97,6 +99,8 @@ def test_machine_noise_is_masked(a, b):
         ("a\nb", "a b"),                         # newlines outside brackets count
         ("1e-3", "1e-1"),
         ("nan", "0.0"),
+        ("python 3.11.2", "python 3.11.3"),      # not a number: compared as text
+        ("the ratio is 0.00130.", "the ratio is 0.00132."),
     ],
 )
 def test_real_differences_are_kept(a, b):
@@ -131,10 +135,12 @@ def test_numpy_printing_of_round_off_noise(printer, shape):
     assert not match(printer(exact), printer(changed))
 
 
-def test_nbval_compare_outputs_uses_the_printed_comparison():
+def test_nbval_compare_outputs_uses_the_printed_comparison(monkeypatch):
     # nbval's own compare_outputs, with the sanitize method conftest.py installs for --nbval runs: a widened
     # -0. column passes, a changed number fails (and nbval reports it).
     import conftest
+
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", os.environ["DQLIB_OUTPUT_DIR"])   # restored afterwards
 
     config = SimpleNamespace(option=SimpleNamespace(nbval=True, nbval_lax=False))
     regex_only = IPyNbCell.sanitize

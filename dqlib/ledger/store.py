@@ -163,17 +163,13 @@ def record_claims(claims, path=None):
     written = []
     for claim in claims:
         entry = as_claim(claim).as_dict()
-        entry = {f: _plain(v, f"claim {entry['id']!r}: {f}") for f, v in entry.items()}
-        check_claim(entry)
-        written.append(entry)
-    validate(written)     # duplicates within one call, and the schema, before taking the lock
+        written.append({f: _plain(v, f"claim {entry['id']!r}: {f}") for f, v in entry.items()})
+    validate(written)     # each claim, duplicates within one call, the schema: before taking the lock
     path = Path(path) if path is not None else ledger_path()
     with _locked(path):
         for stale in path.parent.glob(f".{path.name}.*.tmp"):
             stale.unlink(missing_ok=True)       # left by a writer killed with SIGKILL (others hold no temp now)
-        merged = {c["id"]: c for c in (_read(path) if path.exists() else [])}
-        merged.update({c["id"]: c for c in written})
-        entries = [merged[k] for k in sorted(merged)]
-        validate(entries)
-        write_atomic(path, _dumps(entries))
+        merged = {c["id"]: c for c in (_read(path) if path.exists() else [])}   # validated as read
+        merged.update({c["id"]: c for c in written})                            # validated above
+        write_atomic(path, _dumps([merged[k] for k in sorted(merged)]))
     return written
