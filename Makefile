@@ -33,13 +33,14 @@ help:
 
 # ---------------------------------------------------------------------------------------------------------
 # Environment: .venv from requirements.txt (every pin exact), then dqlib itself, editable, without deps.
-$(STAMP): requirements.txt pyproject.toml
+$(STAMP): requirements.txt requirements-nodeps.txt pyproject.toml
 	@if [ ! -x $(BIN)/python ]; then \
 	  echo ">>> creating $(VENV) with $(PYTHON)"; \
 	  $(PYTHON) -m venv $(VENV) || exit 1; \
 	fi
 	@start=$$(date +%s); \
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt && \
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-nodeps.txt && \
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -e . && \
 	echo ">>> environment ready in $$(( $$(date +%s) - start )) s ($$(du -sh $(VENV) | cut -f1) in $(VENV))"
 	@touch $(STAMP)
