@@ -46,13 +46,16 @@ parse:
     - html_image
     - substitution
     - tasklist
-  myst_dmath_double_inline: true
-  myst_heading_anchors: 3
+  # Jupyter Book 1.0.4 copies only myst_enable_extensions, myst_url_schemes and myst_substitutions from
+  # `parse:`; every other MyST option must go under `sphinx: config:` (below), or it is silently ignored.
 
 bibtex_bibfiles:
   - references.bib
 
 html:
+  # The repository, issues and edit buttons link to the repository URL below. tools/book_config.py turns the
+  # issues and edit buttons on only when that URL is a real one (not the placeholder), so a build never shows
+  # a button that leads nowhere.
   use_repository_button: true
   use_issues_button: false
   use_edit_page_button: false
@@ -63,7 +66,7 @@ html:
     Built with Jupyter Book from stored, executed notebooks; every number on these pages is re-checked by
     <code>make test</code>.
 
-# Launch buttons (Binder, Colab) and the repository button need the public repository's address.
+# The launch button (Binder) and the repository, issues and edit buttons need the public repository's address.
 # There is no public repository yet: the URL below is a PLACEHOLDER. A publisher sets the real one either by
 # editing `url:` here or, without editing, with `make book BOOK_REPOSITORY_URL=https://github.com/OWNER/REPO`
 # (tools/book_config.py substitutes it). See README.md, "Publishing".
@@ -72,16 +75,19 @@ repository:
   path_to_book: ""
   branch: main
 
+# Binder only: it builds the repository's own environment (requirements.txt, runtime.txt, postBuild), so a
+# launched notebook imports dqlib. There is no Colab button: Colab would open a notebook without the package
+# (dqlib is not published on PyPI), and its first cell would fail.
 launch_buttons:
   notebook_interface: jupyterlab
   binderhub_url: "https://mybinder.org"
-  colab_url: "https://colab.research.google.com"
   thebe: false
 
 sphinx:
   extra_extensions:
     - sphinx.ext.autodoc
     - sphinx.ext.napoleon
+    - sphinx.ext.viewcode      # "[source]" links from the API reference to dqlib's highlighted source
     - sphinx-mathjax-offline   # bundles MathJax 3 into _static/mathjax: math renders with no network
   local_extensions:
     sphinx_pyrefs: tools/      # links docstring references to re-exported dqlib names (tools/sphinx_pyrefs.py)
@@ -94,6 +100,10 @@ sphinx:
     # Markdown that a cell displays (IPython.display.Markdown, e.g. the report's ledger tables) is parsed as
     # MyST, so tables render; the default, plain CommonMark, has no tables.
     nb_render_markdown_format: myst
+    # MyST options that Jupyter Book ignores under `parse:` (see there): anchors for headings down to ###, so
+    # [text](#a-heading) links resolve; and $$...$$ inside a paragraph is display math, as in the notebooks.
+    myst_heading_anchors: 3
+    myst_dmath_double_inline: true
     # Download buttons give the notebook file (.ipynb) rather than showing its JSON: _static/download-ipynb.js
     html_js_files: ["download-ipynb.js"]
     # Citations (sphinxcontrib-bibtex, loaded by Jupyter Book): author-year in the text.

@@ -6,7 +6,8 @@ layer on top of it), so the Makefile derives the file it builds with from ``_con
 * ``--execute force`` turns the cached execution of ``_config.yml`` into a clean, forced execution of every
   notebook (used by ``make test``, hence by CI);
 * the environment variable ``BOOK_REPOSITORY_URL``, when set, replaces the placeholder repository URL used by
-  the launch (Binder, Colab) and repository buttons.
+  the launch (Binder) and repository buttons, and turns the issues and edit buttons on (they stay off
+  while the URL is the placeholder).
 
 Usage::
 
@@ -38,6 +39,12 @@ def derived_config(execute=None, repository_url=None):
         if not repository_url.startswith(("https://", "http://")):
             raise ValueError(f"BOOK_REPOSITORY_URL must be an http(s) URL, got {repository_url!r}")
         config.setdefault("repository", {})["url"] = repository_url.rstrip("/")
+    # The issues and edit buttons appear only with a real repository URL (the placeholder would give dead
+    # links); the repository and launch buttons are configured in _config.yml as they are.
+    if PLACEHOLDER_MARK not in (config.get("repository") or {}).get("url", ""):
+        html = config.setdefault("html", {})
+        html["use_issues_button"] = True
+        html["use_edit_page_button"] = True
     return config
 
 
