@@ -88,6 +88,7 @@ sphinx:
     - sphinx.ext.autodoc
     - sphinx.ext.napoleon
     - sphinx.ext.viewcode      # "[source]" links from the API reference to dqlib's highlighted source
+    - sphinx_proof             # numbered Definition 1, Theorems 1-2, Corollary 1, Remark 1 boxes ({prf:ref})
     - sphinx-mathjax-offline   # bundles MathJax 3 into _static/mathjax: math renders with no network
   local_extensions:
     sphinx_pyrefs: tools/      # links docstring references to re-exported dqlib names (tools/sphinx_pyrefs.py)
