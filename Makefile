@@ -26,7 +26,7 @@ export PYDEVD_DISABLE_FILE_VALIDATION := 1
 BOOK_REPOSITORY_URL ?=
 export BOOK_REPOSITORY_URL
 
-.PHONY: help env book test test-unit test-notebooks test-book test-browser notebooks notebook clean distclean
+.PHONY: help env book test test-unit test-notebooks test-book test-browser notebooks notebook clean distclean pdf test-pdf
 
 help:
 	@sed -n '1,8p' Makefile | sed 's/^# \{0,1\}//'
@@ -56,16 +56,17 @@ book: $(STAMP)
 	@start=$$(date +%s); \
 	if $(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT); then \
 	  echo; echo "==== make book: built in $$(( $$(date +%s) - start )) s ===="; \
-	  echo "Open file://$(CURDIR)/$(BUILD)/html/index.html"; \
 	else \
 	  echo; echo "==== make book: FAILED after $$(( $$(date +%s) - start )) s (warnings are errors; see above) ===="; \
 	  exit 1; \
 	fi
+	@$(MAKE) --no-print-directory pdf
+	@echo "Open file://$(CURDIR)/$(BUILD)/html/index.html (the PDF: $(BUILD)/html/companion.pdf)"
 
 # ---------------------------------------------------------------------------------------------------------
 # The tests. Every step runs even when an earlier one fails, then a summary is printed; the exit status is
 # non-zero when any step failed.
-TEST_STEPS := test-unit test-notebooks test-book test-browser
+TEST_STEPS := test-unit test-notebooks test-book test-pdf test-browser
 
 test: $(STAMP)
 	@status=0; passed=0; failed=0; summary=""; \
@@ -100,6 +101,27 @@ test-book: $(STAMP)
 test-browser: $(STAMP)
 	@echo; echo "==== headless Chromium over $(BUILD)/html: MathJax typeset, images load, links resolve, no network ===="
 	@$(BIN)/python tests/browser/check_book.py $(BUILD)/html --screenshots $(BUILD)/screenshots
+
+# ---------------------------------------------------------------------------------------------------------
+# The whole book as one A4 PDF (PUB): a single-HTML build from the stored notebook outputs (the ones nbval
+# checks), printed by headless Debian Chromium through Playwright (tools/build_pdf.py, offline). The PDF is
+# copied next to the HTML book, whose intro links to it. `make book` ends with this target.
+PDF := $(BUILD)/pdf/companion.pdf
+
+pdf: $(STAMP)
+	@rm -rf $(BUILD)/singlehtml $(BUILD)/pdf
+	@mkdir -p $(BUILD)
+	@$(BIN)/python tools/book_config.py $(BUILD)/config/_config_pdf.yml --execute off
+	@start=$$(date +%s); \
+	$(BIN)/jupyter-book build . --config $(BUILD)/config/_config_pdf.yml --builder custom \
+	  --custom-builder singlehtml $(JB_STRICT) > $(BUILD)/singlehtml.log 2>&1 \
+	  || { cat $(BUILD)/singlehtml.log; echo "==== make pdf: single-HTML build FAILED ===="; exit 1; }; \
+	$(BIN)/python tools/build_pdf.py $(BUILD)/singlehtml --out $(PDF) --copy-to $(BUILD)/html && \
+	echo "==== make pdf: built in $$(( $$(date +%s) - start )) s ===="
+
+test-pdf: pdf
+	@echo; echo "==== the PDF (page count, box titles, equations, no clipped code) and the pages' equation numbers ===="
+	@BOOK_BUILT_REQUIRED=1 $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_pdf.py tests/test_equation_numbers.py
 
 # ---------------------------------------------------------------------------------------------------------
 # Re-execute the stored notebooks in place (top to bottom, one fresh kernel each), as nbval will compare them.

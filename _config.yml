@@ -107,6 +107,9 @@ sphinx:
     myst_dmath_double_inline: true
     # Download buttons give the notebook file (.ipynb) rather than showing its JSON: _static/download-ipynb.js
     html_js_files: ["download-ipynb.js"]
+    # Print styles (A4, article only, wrapped code): for readers printing a page and for the whole-book PDF
+    # (make pdf, tools/build_pdf.py).
+    html_css_files: ["print.css"]
     # Citations (sphinxcontrib-bibtex, loaded by Jupyter Book): author-year in the text.
     bibtex_reference_style: author_year
     bibtex_default_style: plain

@@ -16,6 +16,8 @@ STEPS = {
     "test-unit": ["pytest", "--doctest-modules dqlib"],
     "test-notebooks": ["--nbval", "--nbval-sanitize-with tests/nbval_sanitize.cfg", "book/"],
     "test-book": ["jupyter-book build", "-W -n --keep-going", "--execute force"],
+    "test-pdf": ["--custom-builder singlehtml", "tools/build_pdf.py", "tests/test_pdf.py",
+                 "tests/test_equation_numbers.py"],
     "test-browser": ["tests/browser/check_book.py"],
     "notebooks": ["tools/execute_notebooks.py"],
 }
@@ -34,4 +36,5 @@ def test_each_make_step_runs_its_command(step):
 def test_make_test_runs_every_step():
     text = (ROOT / "Makefile").read_text()
     line = next(l for l in text.splitlines() if l.startswith("TEST_STEPS :="))
-    assert line.split(":=")[1].split() == ["test-unit", "test-notebooks", "test-book", "test-browser"]
+    assert line.split(":=")[1].split() == ["test-unit", "test-notebooks", "test-book", "test-pdf",
+                                            "test-browser"]
