@@ -1,7 +1,8 @@
 """The browser check (tests/browser/check_book.py) reports what it promises to catch.
 
 A two-page fake site with one defect of each kind; external requests are intercepted and failed inside the
-browser, so nothing leaves the machine. Skipped where Debian's chromium is not installed.
+browser, so nothing leaves the machine. Skipped where Debian's chromium is not installed. The browser is driven by
+Playwright (tests/browser/headless.py), as in the real check.
 """
 
 import shutil
@@ -36,6 +37,7 @@ def test_each_kind_of_defect_is_reported(tmp_path):
         '<a href="nowhere.html">dead link</a>'
         '<a href="good.html#no-such-anchor">dead anchor</a>'
         "<p>Raw TeX left: $$x^2$$</p>"
+        "<p>A title whose math became its source: The H_\\infty designs</p>"
         "</main></body></html>"
     )
     problems, stats = check_book.check_book(tmp_path, None, CHROMIUM)
@@ -47,4 +49,5 @@ def test_each_kind_of_defect_is_reported(tmp_path):
     assert "broken link" in text and "nowhere.html" in text
     assert "missing anchor #no-such-anchor" in text
     assert "raw TeX left in the text: $$" in text
+    assert "raw TeX left in the text: /\\\\[A-Za-z]{2,}/" in text and "H_" in text
     assert not [p for p in problems if p.startswith("good.html")], text

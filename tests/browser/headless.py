@@ -7,11 +7,13 @@ aborted inside the browser, so nothing leaves the machine and the caller can rep
 
 import contextlib
 import os
+import re
 import shutil
 from pathlib import Path
 from urllib.parse import urlparse
 
 LOCAL_SCHEMES = ("file", "data", "blob", "about", "chrome-error")
+NETWORK_URL = re.compile(r"^(?!(file|data|blob|about|chrome-error):)")   # anything that is not local
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
                  "--disable-extensions", "--disable-default-apps", "--mute-audio", "--hide-scrollbars",
@@ -60,7 +62,8 @@ def offline_page(chromium, width=1280, height=1600):
             context = browser.new_context(viewport={"width": width, "height": height}, service_workers="block")
             requests = []
             context.on("request", lambda request: requests.append(request.url))
-            context.route(lambda url: not is_local(url), lambda route: route.abort("blockedbyclient"))
+            # A pattern (matched inside the driver), not a Python predicate: local requests never wait for Python.
+            context.route(NETWORK_URL, lambda route: route.abort("blockedbyclient"))
             page = context.new_page()
             page.set_default_timeout(PAGE_TIMEOUT_MS)
             yield page, requests
