@@ -34,3 +34,4 @@ parts:
   - caption: Using dqlib
     chapters:
       - file: book/api
+      - file: book/dqrobotics_interop
