@@ -135,6 +135,9 @@ def check_book(html_dir, screenshots, chromium):
                 if not (page.parent / redirect.group(1)).resolve().exists():
                     problems.append(f"{rel}: redirect to missing {redirect.group(1)}")
                 continue
+            # Through about:blank first: once it has loaded, every request event of the previous page has been
+            # delivered (events arrive in order), so none is counted against this page.
+            tab.goto("about:blank")
             requests.clear()
             tab.goto(page.as_uri(), wait_until="load")
             math = tab.evaluate(headless.MATHJAX_DONE)
