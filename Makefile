@@ -60,7 +60,9 @@ book: $(STAMP)
 	  echo; echo "==== make book: FAILED after $$(( $$(date +%s) - start )) s (warnings are errors; see above) ===="; \
 	  exit 1; \
 	fi
-	@$(MAKE) --no-print-directory pdf
+	@if [ -x "$${CHROMIUM:-/usr/bin/chromium}" ] || command -v "$${CHROMIUM:-chromium}" >/dev/null; then \
+	  $(MAKE) --no-print-directory pdf; \
+	else echo "note: no Chromium, so no PDF (sudo apt-get install -y chromium poppler-utils, then make pdf)"; fi
 	@echo "Open file://$(CURDIR)/$(BUILD)/html/index.html (the PDF: $(BUILD)/html/companion.pdf)"
 
 # ---------------------------------------------------------------------------------------------------------

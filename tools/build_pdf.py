@@ -107,6 +107,8 @@ def page_count(pdf):
     import re
     import subprocess
 
+    if shutil.which("pdfinfo") is None:
+        return "?"     # poppler-utils missing: the PDF is written all the same (tests/test_pdf.py needs it)
     info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True, check=True).stdout
     return int(re.search(r"^Pages:\s+(\d+)", info, re.M).group(1))
 
