@@ -34,20 +34,21 @@ BOOK_REPOSITORY_URL ?=
 export BOOK_REPOSITORY_URL
 
 .PHONY: help env book figures test test-unit test-notebooks test-book test-outputs test-browser test-tree \
-	notebooks notebook clean distclean
+	notebooks notebook clean distclean pdf test-pdf
 
 help:
 	@sed -n '1,10p' Makefile | sed 's/^# \{0,1\}//'
 
 # ---------------------------------------------------------------------------------------------------------
 # Environment: .venv from requirements.txt (every pin exact), then dqlib itself, editable, without deps.
-$(STAMP): requirements.txt pyproject.toml
+$(STAMP): requirements.txt requirements-nodeps.txt pyproject.toml
 	@if [ ! -x $(BIN)/python ]; then \
 	  echo ">>> creating $(VENV) with $(PYTHON)"; \
 	  $(PYTHON) -m venv $(VENV) || exit 1; \
 	fi
 	@start=$$(date +%s); \
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt && \
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-nodeps.txt && \
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -e . && \
 	echo ">>> environment ready in $$(( $$(date +%s) - start )) s ($$(du -sh $(VENV) | cut -f1) in $(VENV))"
 	@touch $(STAMP)
@@ -63,17 +64,20 @@ book: $(STAMP)
 	@start=$$(date +%s); \
 	if $(JB_ENV) $(BIN)/jupyter-book build . --config $(BUILD)/config/_config.yml $(JB_STRICT) && $(CHECK_BUILT); then \
 	  echo; echo "==== make book: built in $$(( $$(date +%s) - start )) s ===="; \
-	  echo "Open file://$(CURDIR)/$(BUILD)/html/index.html"; \
 	else \
 	  echo; echo "==== make book: FAILED after $$(( $$(date +%s) - start )) s (warnings are errors; see above) ===="; \
 	  exit 1; \
 	fi
+	@if [ -x "$${CHROMIUM:-/usr/bin/chromium}" ] || command -v "$${CHROMIUM:-chromium}" >/dev/null; then \
+	  $(MAKE) --no-print-directory -o $(STAMP) pdf; \
+	else echo "note: no Chromium, so no PDF (sudo apt-get install -y chromium poppler-utils, then make pdf)"; fi
+	@echo "Open file://$(CURDIR)/$(BUILD)/html/index.html (the PDF: $(BUILD)/html/companion.pdf)"
 
 # ---------------------------------------------------------------------------------------------------------
 # The tests. Every step runs even when an earlier one fails, then a summary is printed; the exit status is
 # non-zero when any step failed. The steps run as sub-makes with the environment stamp taken as up to date
 # (-o: `test` itself depends on it, and make does not pass -o down).
-TEST_STEPS := test-unit test-notebooks test-book test-outputs test-browser test-tree
+TEST_STEPS := test-unit test-notebooks test-book test-outputs test-pdf test-browser test-tree
 
 test: $(STAMP)
 	@status=0; passed=0; failed=0; summary=""; \
@@ -133,6 +137,27 @@ figures: $(STAMP)
 test-browser: $(STAMP)
 	@echo; echo "==== headless Chromium over $(BUILD)/html: MathJax typeset, images load, links resolve, no network ===="
 	@$(BIN)/python tests/browser/check_book.py $(BUILD)/html --screenshots $(BUILD)/screenshots
+
+# ---------------------------------------------------------------------------------------------------------
+# The whole book as one A4 PDF (PUB): a single-HTML build from the stored notebook outputs (the ones nbval
+# checks), printed by headless Debian Chromium through Playwright (tools/build_pdf.py, offline). The PDF is
+# copied next to the HTML book, whose intro links to it. `make book` ends with this target.
+PDF := $(BUILD)/pdf/companion.pdf
+
+pdf: $(STAMP)
+	@rm -rf $(BUILD)/singlehtml $(BUILD)/pdf
+	@mkdir -p $(BUILD)
+	@$(BIN)/python tools/book_config.py $(BUILD)/config/_config_pdf.yml --execute off
+	@start=$$(date +%s); \
+	$(BIN)/jupyter-book build . --config $(BUILD)/config/_config_pdf.yml --builder custom \
+	  --custom-builder singlehtml $(JB_STRICT) > $(BUILD)/singlehtml.log 2>&1 \
+	  || { cat $(BUILD)/singlehtml.log; echo "==== make pdf: single-HTML build FAILED ===="; exit 1; }; \
+	$(BIN)/python tools/build_pdf.py $(BUILD)/singlehtml --out $(PDF) --copy-to $(BUILD)/html && \
+	echo "==== make pdf: built in $$(( $$(date +%s) - start )) s ===="
+
+test-pdf: pdf
+	@echo; echo "==== the PDF (page count, box titles, equations, no clipped code) and the pages' equation numbers ===="
+	@BOOK_BUILT_REQUIRED=1 $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_pdf.py tests/test_equation_numbers.py
 
 # ---------------------------------------------------------------------------------------------------------
 # Re-execute the stored notebooks in place (top to bottom, one fresh kernel each), as nbval will compare them.
