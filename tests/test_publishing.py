@@ -8,14 +8,12 @@
   fallback in ``dqlib.output.output_dir``, provided by INFRA). ``DQLIB_OUTPUT_DIR`` is left unset on purpose.
 """
 
-import importlib.util
 import os
 import shutil
 import sys
 from pathlib import Path
 
 import nbformat
-import pytest
 from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -42,12 +40,6 @@ def test_binder_is_the_only_launch_button_and_ignored_parse_keys_are_gone():
     assert "sphinx.ext.viewcode" in config["sphinx"]["extra_extensions"]
 
 
-@pytest.mark.xfail(
-    importlib.util.find_spec("dqlib.output") is None,
-    reason="needs INFRA's dqlib.output (output_dir falls back to ./dqlib-outputs without a _config.yml); "
-           "on a branch without it, dqlib.plotting.figures_dir raises FileNotFoundError",
-    strict=False,
-)
 def test_a_page_runs_from_a_directory_without_config(tmp_path, monkeypatch):
     for variable in ("DQLIB_OUTPUT_DIR", "DQLIB_FIGURES"):
         monkeypatch.delenv(variable, raising=False)
