@@ -30,6 +30,15 @@ def book_root(start=None):
     """The book's root: the first directory at or above ``start`` (default the cwd) holding ``_config.yml``.
 
     When that directory is ``book/`` the root is its parent.  ``None`` when there is none.
+
+    Parameters
+    ----------
+    start : path-like, optional
+        Where to start looking (default the working directory).
+
+    Returns
+    -------
+    pathlib.Path or None
     """
     here = Path(start if start is not None else Path.cwd()).resolve()
     for directory in (here, *here.parents):
@@ -192,6 +201,17 @@ def fmt(x, digits=4):
 
     A zero (or a value below ``1e-12`` in magnitude, round-off of one) prints as ``0``, never ``-0``; other
     values as ``format(x, f".{digits}g")``.  Sequences print as ``[a, b, ...]``.
+
+    Parameters
+    ----------
+    x : float, sequence of floats or numpy.ndarray
+        The value(s); an array prints as a (nested) list.
+    digits : int, optional
+        Significant digits.
+
+    Returns
+    -------
+    str
 
     Examples
     --------

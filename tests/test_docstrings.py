@@ -51,21 +51,14 @@ ALLOWED_GAPS = {
     "dqlib.experiment.time_grid": {"dt", "t1"},
     "dqlib.plotting.plot_components": {"labels"},
     "dqlib.plotting.transient_time_grid": {"dt", "first", "n_log", "split", "t1"},
-    # INFRA (dqlib/ledger.py)
-    "dqlib.ledger.check_claim": {"claim"},
-    "dqlib.ledger.format_value": {"digits", "value"},
-    "dqlib.ledger.load_claims": {"path"},
-    "dqlib.ledger.load_data": {"directory", "name"},
-    "dqlib.ledger.markdown_table": {"header", "rows"},
-    "dqlib.ledger.parse_bound": {"value"},
-    "dqlib.ledger.save_data": {"data", "directory", "name"},
-    "dqlib.ledger.status_counts": {"claims"},
 }
 
 
 def _modules():
-    names = ["dqlib"] + [f"dqlib.{m.name}" for m in pkgutil.walk_packages(dqlib.__path__) if
-                         not m.name.split(".")[-1].startswith("_") or f"dqlib.{m.name}" in SHARED_PRIVATE]
+    # With the "dqlib." prefix walk_packages imports subpackages under their real names and so descends into
+    # them (dqlib.ledger.claims, ...); without it the subpackages' modules were silently never checked.
+    names = ["dqlib"] + [m.name for m in pkgutil.walk_packages(dqlib.__path__, prefix="dqlib.") if
+                         not any(part.startswith("_") for part in m.name.split(".")) or m.name in SHARED_PRIVATE]
     return [importlib.import_module(name) for name in names]
 
 
@@ -94,6 +87,15 @@ def _signature_params(func):
             and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
 
 
+def _var_params(func):
+    # *args / **kwargs: may be documented, need not be
+    try:
+        sig = inspect.signature(func)
+    except (TypeError, ValueError):
+        return set()
+    return {p.name for p in sig.parameters.values() if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+
+
 def _documented_params(doc_owner):
     doc = inspect.getdoc(doc_owner) or ""
     text = str(NumpyDocstring(doc, _CONFIG))
@@ -104,7 +106,7 @@ def _documented_params(doc_owner):
         entries += re.findall(r"^\.\. attribute:: (\S+)", text, re.M)
     for entry in entries:
         for name in entry.split(","):
-            names.add(name.strip().lstrip("*").strip("\\").strip())
+            names.add(name.replace("\\", "").strip().lstrip("*").strip())   # napoleon writes \*args
     return names
 
 
@@ -116,7 +118,7 @@ def _gaps():
         params = _signature_params(func)
         documented = _documented_params(doc_owner)
         missing = {p for p in params if p not in documented}
-        extra = {d for d in documented if d not in params}
+        extra = {d for d in documented if d not in params and d not in _var_params(func)}
         if qualname.count(".") >= 2 and inspect.isclass(doc_owner) and not params:
             extra = set()
         if missing or extra:

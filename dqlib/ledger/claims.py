@@ -59,7 +59,33 @@ AGREEING = tuple(_CLAIM["allOf"][0]["if"]["properties"]["status"]["enum"])
 
 @dataclass(frozen=True)
 class Claim:
-    """One ledger entry (see the module docstring for the fields); checked by :func:`check_claim`."""
+    """One ledger entry; checked by :func:`check_claim` (the module docstring gives the rules of each field).
+
+    Attributes
+    ----------
+    id : str
+        Stable identifier (``"V.x_init"``); entries are merged by it and must be unique.
+    paper_section : str
+        Where the paper makes the claim (``"V"``, ``"IV-B"``, ...).
+    quantity : str
+        What is compared, in words.
+    status : str
+        One of :data:`STATUSES`: how ``our_value`` was obtained.
+    paper_value : number, list, str, bool or None
+        The paper's value (``None``: nothing stated); a string such as ``"< 0.002"`` is a bound.
+    our_value : number, list, str, bool or None
+        Ours.
+    tolerance : float or None
+        Largest accepted ``|paper - ours|`` (entry by entry for lists).
+    model : str or None
+        One of :data:`MODELS`, or ``None`` when no model is involved.
+    alpha : float or None
+        The Corollary 1 / Theorem 2 parameter the value was computed with.
+    note : str
+        Why the entry has its status and where the evidence is (required unless ``"reproduced"``).
+    choice : str or None
+        The modelling choice the value depends on (required for ``"depends on a modelling choice"``).
+    """
 
     id: str
     paper_section: str
@@ -86,6 +112,16 @@ REQUIRED = ("id", "paper_section", "quantity", "status")
 
 def as_claim(entry):
     """``entry`` (a :class:`Claim` or a mapping of its fields) as a :class:`Claim`.
+
+    Parameters
+    ----------
+    entry : Claim or dict
+        A dict needs the fields without a default (``id``, ``paper_section``, ``quantity``, ``status``) and
+        no others than :data:`FIELDS`.
+
+    Returns
+    -------
+    Claim
 
     Raises
     ------
@@ -114,6 +150,15 @@ def parse_bound(value):
     """``("<", 0.002)`` for a paper value written as a bound such as ``"< 0.002"``, else ``None``.
 
     The operators ``<``, ``<=``, ``>``, ``>=`` (and ``≤``, ``≥``) are understood.
+
+    Parameters
+    ----------
+    value : object
+        A paper value; anything but a string of that form gives ``None``.
+
+    Returns
+    -------
+    tuple of (str, float) or None
     """
     if not isinstance(value, str):
         return None
@@ -160,6 +205,16 @@ def check_claim(claim):
     kind; a paper value written as a bound (``"< 0.002"``, see :func:`parse_bound`) is met when our value
     satisfies it with the slack ``tolerance``.  Every status but ``reproduced`` needs a non-empty ``note``
     saying why; ``"depends on a modelling choice"`` also needs ``choice``.
+
+    Parameters
+    ----------
+    claim : Claim or dict
+        The entry (a dict is read by :func:`as_claim`).
+
+    Raises
+    ------
+    ValueError
+        Naming the entry and the rule it breaks.
     """
     c = as_claim(claim)
     for field in ("id", "paper_section", "quantity"):

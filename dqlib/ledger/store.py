@@ -37,7 +37,17 @@ _VALIDATOR = jsonschema.Draft202012Validator(SCHEMA)
 
 
 def ledger_path(directory=None):
-    """``<directory>/claims.json``, by default in :func:`dqlib.output.output_dir`."""
+    """The ledger file, ``<directory>/claims.json``.
+
+    Parameters
+    ----------
+    directory : path-like, optional
+        Default :func:`dqlib.output.output_dir`.
+
+    Returns
+    -------
+    pathlib.Path
+    """
     return Path(directory if directory is not None else output_dir()) / LEDGER_NAME
 
 
@@ -74,6 +84,16 @@ def validate(entries):
 
     Checks the JSON Schema, unique ids, finite numbers everywhere and :func:`check_claim` on each entry; the
     message names the entry and the rule.
+
+    Parameters
+    ----------
+    entries : list of dict
+        The ledger as stored (every field of :data:`~dqlib.ledger.claims.FIELDS` present in each).
+
+    Raises
+    ------
+    ValueError
+        On the first rule broken.
     """
     errors = list(_VALIDATOR.iter_errors(entries))
     if errors:
@@ -102,7 +122,16 @@ def _read(path):
 
 
 def load_claims(path=None):
-    """The validated entries of the ledger at ``path`` (default :func:`ledger_path`); ``[]`` if it is absent.
+    """The validated entries of the ledger at ``path``; ``[]`` if it is absent.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        Default :func:`ledger_path` (``<output_dir>/claims.json``).
+
+    Returns
+    -------
+    list of dict
 
     Raises
     ------

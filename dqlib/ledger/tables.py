@@ -5,7 +5,19 @@ from .claims import STATUSES, _is_number, as_claim
 __all__ = ["format_value", "status_counts", "markdown_table", "claims_table"]
 
 def format_value(value, digits=4):
-    """Short text for a ledger value: numbers to ``digits`` significant digits, lists in brackets."""
+    """Short text for a ledger value: numbers to ``digits`` significant digits, lists in brackets.
+
+    Parameters
+    ----------
+    value : number, list, str, bool or None
+        A stored value (``None`` prints as a dash).
+    digits : int, optional
+        Significant digits of numbers.
+
+    Returns
+    -------
+    str
+    """
     if value is None:
         return "—"
     if isinstance(value, bool) or isinstance(value, str):
@@ -19,7 +31,16 @@ def format_value(value, digits=4):
 
 def status_counts(claims):
     """``{status: count}`` for every status of :data:`~dqlib.ledger.claims.STATUSES`, in that order (zeros
-    included): independent reproductions first, each other status counted on its own."""
+    included): independent reproductions first, each other status counted on its own.
+
+    Parameters
+    ----------
+    claims : iterable of Claim or dict
+
+    Returns
+    -------
+    dict of str to int
+    """
     statuses = [as_claim(c).status for c in claims]
     return {s: statuses.count(s) for s in STATUSES}
 
@@ -40,6 +61,17 @@ def markdown_table(header, rows):
 
     Cells are converted with ``str`` (pipes escaped); format numbers before
     passing them.
+
+    Parameters
+    ----------
+    header : sequence of str
+        The column titles.
+    rows : iterable of sequences
+        One cell per column each.
+
+    Returns
+    -------
+    str
 
     Raises
     ------
