@@ -3,8 +3,17 @@ kinematic controllers of Figueredo, Adorno, Ishihara and Borges (ICRA 2013).
 
 Layers, each importing only the ones before it::
 
-    algebra -> kinematics -> robots -> control -> simulation -> plotting
+    algebra -> kinematics -> robots -> control -> simulation -> experiment -> output, plotting, ledger
+
+``import dqlib`` stays light (NumPy, SciPy and the compiled kernels): the submodules with heavier
+dependencies -- :mod:`dqlib.ledger` (jsonschema), :mod:`dqlib.symbolic` (SymPy), :mod:`dqlib.plotting` and
+:mod:`dqlib.robot_plot` (Matplotlib, imported when drawing) -- are imported on first attribute access
+(``dqlib.ledger.record_claims(...)`` works after a bare ``import dqlib``). :mod:`dqlib.output` (where
+outputs go, :func:`~dqlib.output.fmt`) and :mod:`dqlib.interop` (DQ Robotics robots as dqlib robots) need
+only the standard library and NumPy and are imported with the package.
 """
+
+import importlib as _importlib
 
 from .algebra import (
     C8,
@@ -52,5 +61,22 @@ from .metrics import (
     noise_to_error_ratio,
 )
 from .experiment import SectionV, section_v
+from . import output
+from .output import fmt, output_dir
+from . import interop
+from .interop import DQRoboticsArm, to_serial_manipulator
 
 __version__ = "0.1.0"
+
+#: Submodules imported on first access (see the module docstring).
+_LAZY_SUBMODULES = ("ledger", "symbolic", "plotting", "robot_plot")
+
+
+def __getattr__(name):
+    if name in _LAZY_SUBMODULES:
+        return _importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY_SUBMODULES))
