@@ -1,91 +1,154 @@
-"""numba kernels of the control laws (internal; used by the simulator).
+"""numba kernel of the control laws: the only implementation of ``theta' = (T J)^+ K T (x_d - x)``.
 
-``law_kernel`` computes ``theta' = A^+ K T (x_d - x) + J^+ w`` with
+Every law of :mod:`dqlib.controllers` is ``theta' = A^+ K T (x_d - x)`` with
 ``A = T J``: the H-infinity law has ``T = H-(x_d) C8``, the baseline [11]
-``T = I``, ``K = k I``.  The pseudo-inverses are applied through the normal
-equations with a Cholesky factorisation, valid when ``A`` and ``J`` have full
-column rank; the kernel reports failure (returns False) when a Cholesky pivot
-ratio squared falls below ``1 / max_cond`` so the caller can fall back to the
-SVD.
+``T = I``, ``K = k I``.  The pseudo-inverse is applied through the normal
+equations with a Cholesky factorisation (the same matrix as ``pinv(A)`` when
+``A`` has full column rank); when a Cholesky pivot ratio squared exceeds
+``MAX_NORMAL_COND`` (``A^T A`` is singular or badly conditioned) the kernel
+falls back to LAPACK's SVD pseudo-inverse and counts the fallback.  The
+closed-loop kernels of :mod:`dqlib._loop_kernels` call these functions; the
+plain-NumPy reference law lives in the tests.
 """
+
+import math
 
 import numpy as np
 from numba import njit
 
+#: Largest ``(d_max / d_min)^2`` of the Cholesky pivots of ``A^T A`` for which the
+#: normal equations are used (condition number of ``A^T A``); beyond it the SVD.
+MAX_NORMAL_COND = 1e8
+
 
 @njit(cache=True)
-def _cholesky_solve(A, rhs, max_cond):
-    """Solve ``(A^T A) X = A^T rhs`` in place of ``rhs``'s shape; returns (X, ok)."""
-    n = A.shape[1]
-    k = rhs.shape[1]
-    M = A.T @ A
-    L = np.zeros((n, n))
+def factor_normal(A, L, max_cond):
+    """Cholesky factor ``L`` of ``A^T A`` (lower, in place); False when (nearly) singular."""
+    m, n = A.shape
     for j in range(n):
-        s = M[j, j]
+        for i in range(j, n):
+            s = 0.0
+            for k in range(m):
+                s += A[k, i] * A[k, j]
+            L[i, j] = s
+    for j in range(n):
+        s = L[j, j]
         for p in range(j):
             s -= L[j, p] * L[j, p]
-        if s <= 0.0:
-            return np.zeros((n, k)), False
-        L[j, j] = np.sqrt(s)
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
         for i in range(j + 1, n):
-            s = M[i, j]
+            s = L[i, j]
             for p in range(j):
                 s -= L[i, p] * L[j, p]
-            L[i, j] = s / L[j, j]
+            L[i, j] = s / d
     dmin = L[0, 0]
     dmax = L[0, 0]
     for j in range(n):
         dmin = min(dmin, L[j, j])
         dmax = max(dmax, L[j, j])
-    if dmin * dmin * max_cond <= dmax * dmax:
-        return np.zeros((n, k)), False
-    Y = A.T @ rhs
-    for c in range(k):
-        for i in range(n):
-            s = Y[i, c]
-            for p in range(i):
-                s -= L[i, p] * Y[p, c]
-            Y[i, c] = s / L[i, i]
-        for i in range(n - 1, -1, -1):
-            s = Y[i, c]
-            for p in range(i + 1, n):
-                s -= L[p, i] * Y[p, c]
-            Y[i, c] = s / L[i, i]
-    return Y, True
+    return dmin * dmin * max_cond > dmax * dmax
 
 
 @njit(cache=True)
-def law_kernel(x, J, x_d, T, K, w, max_cond):
-    """``(theta', ok)`` with ``theta' = (TJ)^+ K T (x_d - x) + J^+ w``."""
-    A = T @ J
-    v = K @ (T @ (x_d - x))
-    sol, ok = _cholesky_solve(A, v.reshape(-1, 1), max_cond)
-    if not ok:
-        return sol[:, 0], False
-    if np.any(w != 0.0):
-        dist, ok2 = _cholesky_solve(J, w.reshape(-1, 1), max_cond)
-        if not ok2:
-            return sol[:, 0], False
-        return sol[:, 0] + dist[:, 0], True
-    return sol[:, 0], True
+def solve_factored(A, L, b, out):
+    """``out = (A^T A)^-1 A^T b`` with ``L`` from :func:`factor_normal`."""
+    m, n = A.shape
+    for i in range(n):
+        s = 0.0
+        for k in range(m):
+            s += A[k, i] * b[k]
+        out[i] = s
+    for i in range(n):
+        s = out[i]
+        for p in range(i):
+            s -= L[i, p] * out[p]
+        out[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for p in range(i + 1, n):
+            s -= L[p, i] * out[p]
+        out[i] = s / L[i, i]
 
 
 @njit(cache=True)
-def law_jacobian_kernel(J, T, K, max_cond):
-    """``(-(TJ)^+ K T J, ok)``: the dominant part of ``d theta'/dq`` (``d(x_d - x)/dq = -J``)."""
-    A = T @ J
-    sol, ok = _cholesky_solve(A, K @ A, max_cond)
-    return -sol, ok
+def pinv_apply(A, L, b, out, max_cond):
+    """``out = A^+ b``; returns 1 if the SVD fallback was used, else 0."""
+    if factor_normal(A, L, max_cond):
+        solve_factored(A, L, b, out)
+        return 0
+    out[:] = np.linalg.pinv(A) @ b
+    return 1
 
 
 @njit(cache=True)
-def law_batch(x, J, x_d, T, K, max_cond):
-    """``law_kernel`` without disturbance over a batch; returns (theta' (B, n), ok (B,))."""
+def matmul_into(T, J, A):
+    """``A = T J`` for ``T`` (8, 8) and ``J`` (8, n)."""
+    n = J.shape[1]
+    for i in range(8):
+        for j in range(n):
+            s = 0.0
+            for k in range(8):
+                s += T[i, k] * J[k, j]
+            A[i, j] = s
+
+
+@njit(cache=True)
+def law_into(x, J, x_d, T, KT, A, L, v, out, max_cond):
+    """``out = (T J)^+ K T (x_d - x)`` (``KT = K @ T``); returns the SVD-fallback count (0 or 1)."""
+    for i in range(8):
+        s = 0.0
+        for k in range(8):
+            s += KT[i, k] * (x_d[k] - x[k])
+        v[i] = s
+    matmul_into(T, J, A)
+    return pinv_apply(A, L, v, out, max_cond)
+
+
+@njit(cache=True)
+def law_one(x, J, x_d, T, K):
+    """The law at one state: ``theta' (n,)`` and the fallback count."""
+    n = J.shape[1]
+    out = np.empty(n)
+    A = np.empty((8, n))
+    L = np.empty((n, n))
+    v = np.empty(8)
+    used = law_into(x, J, x_d, T, K @ T, A, L, v, out, MAX_NORMAL_COND)
+    return out, used
+
+
+@njit(cache=True)
+def law_many(x, J, x_d, T, K):
+    """The law at many states ``x (B, 8)``, ``J (B, 8, n)``: ``theta' (B, n)`` and the fallback count."""
     nb = x.shape[0]
     n = J.shape[2]
-    out = np.zeros((nb, n))
-    ok = np.zeros(nb, dtype=np.bool_)
-    zero = np.zeros(8)
+    out = np.empty((nb, n))
+    A = np.empty((8, n))
+    L = np.empty((n, n))
+    v = np.empty(8)
+    KT = K @ T
+    used = 0
     for i in range(nb):
-        out[i], ok[i] = law_kernel(x[i], np.ascontiguousarray(J[i]), x_d, T, K, zero, max_cond)
-    return out, ok
+        used += law_into(x[i], np.ascontiguousarray(J[i]), x_d, T, KT, A, L, v, out[i], MAX_NORMAL_COND)
+    return out, used
+
+
+@njit(cache=True)
+def law_jacobian(J_c, J_t, T, K):
+    """``-(T J_c)^+ K T J_t``: the dominant (stiff) part of ``d theta'/dq`` (``d(x_d - x)/dq = -J_t``)."""
+    n = J_c.shape[1]
+    A = np.empty((8, n))
+    matmul_into(T, J_c, A)
+    R = K @ (T @ J_t)
+    out = np.empty((n, n))
+    L = np.empty((n, n))
+    col = np.empty(n)
+    if factor_normal(A, L, MAX_NORMAL_COND):
+        for j in range(n):
+            solve_factored(A, L, np.ascontiguousarray(R[:, j]), col)
+            out[:, j] = -col
+    else:
+        out[:, :] = -(np.linalg.pinv(A) @ R)
+    return out

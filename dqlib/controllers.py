@@ -1,62 +1,123 @@
-"""Kinematic control laws: the H-infinity law of Section IV and the baseline [11].
+"""Kinematic control laws: the H-infinity law of Section IV and the baseline [11], one protocol.
 
-A controller is a callable ``controller(x_m, J, x_d) -> theta_dot (n,)``.
-Besides that public call, each controller offers what the simulator needs:
+Every controller is a :class:`KinematicController` (as DQ Robotics has one
+``DQ_KinematicController`` base for its ``DQ_PseudoinverseController``):
 
+- ``compute_setpoint_control_signal(x_m, J, x_d) -> theta_dot (n,)``: the
+  per-step call (``controller(x_m, J, x_d)`` is the same);
+- ``compute_many(x_m, J, x_d) -> theta_dot (B, n)``: the same over a batch;
+- ``law_matrices(x_d) -> (T, K)`` with ``theta' = (T J)^+ K T (x_d - x_m)``
+  (``T = H-(x_d) C8`` for the H-infinity law; ``T = I``, ``K = k I`` for the
+  baseline): all a compiled simulator needs;
 - ``error(x_m, x_d)``: the error it drives to zero;
-- ``error_model_gain``: the ``8 x 8`` gain ``K`` of its error model
-  ``vec e' = -K vec e - B_w omega`` (the closed loop with ``N N^+ = I``);
-- ``law_matrices(x_d)``: ``(T, K)`` with ``theta' = (T J)^+ K T (x_d - x_m)``
-  (``T = H-(x_d) C8`` for the H-infinity law, ``T = I``, ``K = k I`` for the
-  baseline), and ``law(x_d)``: a fast closure built by :func:`make_law`.
+- ``error_model_gain``: the ``8 x 8`` gain of its error model
+  ``vec e' = -K vec e - B_w omega`` (the closed loop with ``N N^+ = I``).
 
-The pseudo-inverse.  ``__call__`` uses :func:`numpy.linalg.pinv` (SVD).  The
-fast closure applies the pseudo-inverse through the normal equations
-``(N^T N)^-1 N^T``, which is the same matrix whenever ``N`` (8 x n, n <= 8) has
-full column rank, and falls back to the SVD when ``N^T N`` is singular or
-badly conditioned (condition estimate above ``1e8``); the tests check the two
-agree.
+One implementation of the law: the numba kernel of
+:mod:`dqlib._control_kernels` (normal equations by Cholesky; the SVD
+pseudo-inverse when ``(T J)^T (T J)`` is singular or its condition number
+exceeds ``1e8``).  A plain-NumPy reference lives in the tests.
+
+:func:`as_controller` is the one place that decides what "a design, a
+controller or a matrix" is.
 """
 
 import numpy as np
 
 from . import algebra
+from ._control_kernels import law_many, law_one
 from ._validation import as_array, as_dual_quaternion, as_unit_dual_quaternion
 from .error import invariant_error
-from ._control_kernels import law_batch, law_jacobian_kernel, law_kernel
 
-__all__ = ["HInfController", "BaselineController"]
+__all__ = ["KinematicController", "HInfController", "BaselineController", "as_controller"]
 
-_C8_DIAG = np.array([1.0, -1, -1, -1, 1, -1, -1, -1])
-_MAX_NORMAL_COND = 1e8
+_C8 = np.diag(algebra.C8()).copy()
 
 
-def _check_J(J):
+def _check_J(J, n=None):
     J = as_array(J, "J", ndim_min=2)
-    if J.ndim != 2 or J.shape[0] != 8:
+    if J.shape[-2] != 8 or (n is not None and J.shape[-1] != n):
         raise ValueError(f"J must have shape (8, n), got {J.shape}")
     return J
 
 
-def _pinv_solve(A, b):
-    """``pinv(A) @ b`` for a tall ``A`` (8 x n); ``b`` a vector or a matrix.
+def _check_x_d(x_d):
+    x_d = as_unit_dual_quaternion(x_d, "x_d")
+    if x_d.shape != (8,):
+        raise ValueError(f"x_d must have shape (8,), got {x_d.shape}")
+    return x_d
 
-    Normal equations by Cholesky when the Cholesky pivots say ``A^T A`` is
-    well conditioned (pivot ratio squared below ``1e8``), else the SVD.
+
+def hinf_T(x_d):
+    """``T = H-(x_d) C8``: ``vec e = T vec(x_d - x_m)`` (eq. (6)) and ``N = T J`` (eq. (7))."""
+    return np.ascontiguousarray(algebra.haminus8(x_d) * _C8[None, :])
+
+
+class KinematicController:
+    """Base of the kinematic controllers: ``theta' = (T J)^+ K T (x_d - x_m)``.
+
+    Subclasses define :meth:`law_matrices`, :meth:`error` and
+    :attr:`error_model_gain`; the per-step call and its batch form are shared
+    and run the compiled kernel.
     """
-    AtA = A.T @ A
-    try:
-        L = np.linalg.cholesky(AtA)
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(A) @ b
-    d = np.diag(L)
-    if d.min() ** 2 * _MAX_NORMAL_COND <= d.max() ** 2:
-        return np.linalg.pinv(A) @ b
-    y = np.linalg.solve(L, A.T @ b)
-    return np.linalg.solve(L.T, y)
+
+    name = "kinematic controller"
+
+    def law_matrices(self, x_d):
+        """``(T, K)``, both ``(8, 8)``, with ``theta' = (T J)^+ K T (x_d - x_m)``."""
+        raise NotImplementedError
+
+    @property
+    def error_model_gain(self):
+        """The ``(8, 8)`` gain of the error model ``vec e' = -K vec e - B_w omega``."""
+        raise NotImplementedError
+
+    def error(self, x_m, x_d):
+        """The error the law drives to zero."""
+        raise NotImplementedError
+
+    def compute_setpoint_control_signal(self, x_m, J, x_d):
+        """Joint velocity ``theta' (n,)`` at the measured pose ``x_m`` (8,) and Jacobian ``J`` (8, n).
+
+        Parameters
+        ----------
+        x_m : array_like, shape (8,)
+        J : array_like, shape (8, n)
+        x_d : array_like, shape (8,)
+            The desired pose (a unit dual quaternion).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+        """
+        x_d = _check_x_d(x_d)
+        x_m = as_dual_quaternion(x_m, "x_m")
+        if x_m.shape != (8,):
+            raise ValueError(f"x_m must have shape (8,), got {x_m.shape}")
+        J = _check_J(J)
+        if J.ndim != 2:
+            raise ValueError(f"J must have shape (8, n), got {J.shape}")
+        T, K = self.law_matrices(x_d)
+        out, _ = law_one(np.ascontiguousarray(x_m), np.ascontiguousarray(J), x_d, T, K)
+        return out
+
+    def __call__(self, x_m, J, x_d):
+        """Same as :meth:`compute_setpoint_control_signal`."""
+        return self.compute_setpoint_control_signal(x_m, J, x_d)
+
+    def compute_many(self, x_m, J, x_d):
+        """The law at many states: ``x_m`` (B, 8), ``J`` (B, 8, n) -> ``theta'`` (B, n)."""
+        x_d = _check_x_d(x_d)
+        x_m = as_dual_quaternion(x_m, "x_m")
+        J = _check_J(J)
+        if x_m.ndim != 2 or J.ndim != 3 or J.shape[0] != x_m.shape[0]:
+            raise ValueError(f"x_m (B, 8) and J (B, 8, n) must match, got {x_m.shape} and {J.shape}")
+        T, K = self.law_matrices(x_d)
+        out, _ = law_many(np.ascontiguousarray(x_m), np.ascontiguousarray(J), x_d, T, K)
+        return out
 
 
-class HInfController:
+class HInfController(KinematicController):
     """The H-infinity law ``theta' = N^+ K vec e`` (Theorems 1, 2, Corollary 1).
 
     ``vec e`` is the invariant error of eq. (6) and ``N = H-(x_d) C8 J`` the
@@ -65,7 +126,8 @@ class HInfController:
     Parameters
     ----------
     K : array_like, shape (8, 8), or a :class:`~dqlib.designs.Design`
-        The ``R^8`` gain.
+        The ``R^8`` gain (copied: later changes to the caller's array do not
+        change the controller).
     name : str, optional
         Defaults to the design's name.
     """
@@ -76,37 +138,30 @@ class HInfController:
         K = as_array(K, "K", ndim_min=2)
         if K.shape != (8, 8):
             raise ValueError(f"K must have shape (8, 8), got {K.shape}")
-        self.K = K
+        self._K = np.array(K, dtype=float, order="C")
+        self._K.flags.writeable = False
         self.name = name or design_name or "H-infinity"
+
+    @property
+    def K(self):
+        """The gain (a read-only copy of the one given)."""
+        return self._K
 
     @property
     def error_model_gain(self):
         """``K`` itself: with ``N N^+ = I`` the loop is ``vec e' = -K vec e - B_w omega``."""
-        return self.K
+        return self._K
 
     def error(self, x_m, x_d):
-        """The invariant error ``vec e`` of eq. (6)."""
+        """The invariant error ``vec e = H-(x_d) C8 vec(x_d - x_m)`` of eq. (6)."""
         return invariant_error(x_m, x_d)
-
-    def __call__(self, x_m, J, x_d):
-        """``theta' = pinv(N) K vec e`` with ``N = error_jacobian(x_d, J)``."""
-        x_d = as_unit_dual_quaternion(x_d, "x_d")
-        J = _check_J(J)
-        T = algebra._haminus8(x_d) * _C8_DIAG[None, :]
-        e = T @ (x_d - as_dual_quaternion(x_m, "x_m"))
-        return np.linalg.pinv(T @ J) @ (self.K @ e)
 
     def law_matrices(self, x_d):
         """``(T, K)`` with ``theta' = (T J)^+ K T (x_d - x_m)``: ``T = H-(x_d) C8``."""
-        x_d = as_unit_dual_quaternion(x_d, "x_d")
-        return algebra._haminus8(x_d) * _C8_DIAG[None, :], self.K
-
-    def law(self, x_d):
-        """Fast closure ``(x_m, J, w=0) -> theta'`` for the simulator; see :func:`make_law`."""
-        return make_law(x_d, *self.law_matrices(x_d))
+        return hinf_T(_check_x_d(x_d)), self._K
 
 
-class BaselineController:
+class BaselineController(KinematicController):
     """The baseline of Adorno et al. [11]: ``theta' = J^+ k vec(x_d - x_m)``.
 
     The error is the plain ``R^8`` difference, not invariant under a change of
@@ -116,6 +171,7 @@ class BaselineController:
     ----------
     k : float
         Scalar gain, > 0.
+    name : str, optional
     """
 
     def __init__(self, k, name=None):
@@ -135,53 +191,34 @@ class BaselineController:
         """The ``R^8`` error ``vec(x_d - x_m)``."""
         return as_dual_quaternion(x_d, "x_d") - as_dual_quaternion(x_m, "x_m")
 
-    def __call__(self, x_m, J, x_d):
-        """``theta' = pinv(J) k vec(x_d - x_m)``."""
-        J = _check_J(J)
-        return np.linalg.pinv(J) @ (self.k * self.error(x_m, x_d))
-
     def law_matrices(self, x_d):
         """``(T, K) = (I, k I)``: ``theta' = J^+ k (x_d - x_m)``."""
+        _check_x_d(x_d)
         return np.eye(8), self.k * np.eye(8)
 
-    def law(self, x_d):
-        """Fast closure ``(x_m, J, w=0) -> theta'`` for the simulator; see :func:`make_law`."""
-        return make_law(as_unit_dual_quaternion(x_d, "x_d"), *self.law_matrices(x_d))
 
+def as_controller(obj):
+    """A :class:`KinematicController` from a controller, a design or an ``(8, 8)`` gain.
 
-def make_law(x_d, T, K):
-    """Closures for ``theta' = (T J)^+ K T (x_d - x_m) + J^+ w`` (numba, SVD fallback).
+    - a :class:`KinematicController` is returned as is;
+    - an object with a ``K`` attribute (a :class:`~dqlib.designs.Design`) gives
+      ``HInfController(obj)``;
+    - an ``(8, 8)`` array gives ``HInfController(array)`` (the error model of
+      any gain matrix is that of the H-infinity law with that gain).
 
-    Returns
-    -------
-    law : callable ``(x_m, J, w=None) -> theta'``
-    jacobian : callable ``J -> -(T J)^+ K T J`` (the stiff part of ``d theta'/dq``)
+    Raises
+    ------
+    TypeError
+        For anything else (e.g. a scalar: use ``BaselineController(k)``).
     """
-    x_d = np.ascontiguousarray(x_d, dtype=float)
-    T = np.ascontiguousarray(T, dtype=float)
-    K = np.ascontiguousarray(K, dtype=float)
-    zero = np.zeros(8)
-
-    def law(x_m, J, w=None):
-        w = zero if w is None else w
-        out, ok = law_kernel(x_m, J, x_d, T, K, w, _MAX_NORMAL_COND)
-        if ok:
-            return out
-        return np.linalg.pinv(T @ J) @ (K @ (T @ (x_d - x_m))) + np.linalg.pinv(J) @ w
-
-    def jacobian(J):
-        out, ok = law_jacobian_kernel(J, T, K, _MAX_NORMAL_COND)
-        if ok:
-            return out
-        A = T @ J
-        return -np.linalg.pinv(A) @ K @ A
-
-    def batch(x_m, J):
-        out, ok = law_batch(np.ascontiguousarray(x_m), np.ascontiguousarray(J), x_d, T, K, _MAX_NORMAL_COND)
-        for i in np.flatnonzero(~ok):
-            out[i] = law(x_m[i], J[i])
-        return out
-
-    law.jacobian = jacobian
-    law.batch = batch
-    return law
+    if isinstance(obj, KinematicController):
+        return obj
+    if hasattr(obj, "K"):
+        return HInfController(obj)
+    if isinstance(obj, (np.ndarray, list, tuple)):
+        arr = np.asarray(obj)
+        if arr.shape == (8, 8):
+            return HInfController(arr)
+        raise TypeError(f"a gain matrix must have shape (8, 8), got {arr.shape}")
+    raise TypeError(f"expected a KinematicController, a Design or an (8, 8) gain, got {type(obj).__name__} "
+                    "(for the baseline [11] with gain k, pass BaselineController(k))")

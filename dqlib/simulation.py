@@ -30,9 +30,11 @@ import numpy as np
 
 from . import algebra
 from ._validation import as_array, as_unit_dual_quaternion
+from ._control_kernels import law_jacobian, law_one
+from .controllers import as_controller, hinf_T
 from .error import invariant_error
 
-__all__ = ["Trajectory", "simulate_error_model", "simulate_robot", "error_model_exact"]
+__all__ = ["Trajectory", "simulate_error_model", "simulate_robot", "error_model_exact", "check_singular_start"]
 
 #: Default tolerances of the robot model (joint angles in radians).  The
 #: error ``e`` is about ``1e-3`` under the Section V disturbance, so an
@@ -78,14 +80,6 @@ def _check_t(t_eval):
     return t
 
 
-def _gain_of(K):
-    K = getattr(K, "error_model_gain", getattr(K, "K", K))
-    K = as_array(K, "K", ndim_min=2)
-    if K.shape != (8, 8):
-        raise ValueError(f"K must have shape (8, 8), got {K.shape}")
-    return K
-
-
 def _check_B(B, name):
     B = as_array(B, name)
     if B.ndim == 1:
@@ -96,10 +90,33 @@ def _check_B(B, name):
 
 
 def _omega_samples(omega, t, m):
-    w = np.array([np.atleast_1d(np.asarray(omega(ti), dtype=float)) for ti in t])
-    if w.shape != (t.size, m):
-        raise ValueError(f"omega(t) must return an array of shape ({m},), got {w.shape[1:]}")
-    return w
+    if not callable(omega):
+        raise ValueError(f"omega must be a callable t -> array of shape ({m},), got {type(omega).__name__}")
+    rows = []
+    for ti in t:
+        value = omega(ti)
+        try:
+            row = np.atleast_1d(np.asarray(value, dtype=float))
+        except (TypeError, ValueError):
+            raise ValueError(f"omega(t) must return an array of shape ({m},), got {value!r} at t = {ti:g}") from None
+        if row.shape != (m,):
+            raise ValueError(f"omega(t) must return an array of shape ({m},), got shape {row.shape} at t = {ti:g}")
+        if not np.all(np.isfinite(row)):
+            raise ValueError(f"omega(t) returned a non-finite value {row} at t = {ti:g}")
+        rows.append(row)
+    return np.array(rows)
+
+
+def check_singular_start(robot, q0, T, name="q0"):
+    """Raise ``ValueError`` if ``J(q0)`` or ``N = T J(q0)`` is rank deficient (a singular start)."""
+    J = robot.pose_jacobian(q0)
+    n = J.shape[1]
+    for mat, what in ((J, "the pose Jacobian J"), (T @ J, "the error Jacobian N = T J")):
+        sv = np.linalg.svd(mat, compute_uv=False)
+        rank = int(np.sum(sv > sv[0] * max(mat.shape) * np.finfo(float).eps)) if sv[0] > 0 else 0
+        if rank < min(8, n):
+            raise ValueError(f"{name} is a singular configuration: {what} has rank {rank} < {min(8, n)} "
+                             f"(smallest singular value {sv[-1]:.3g}); start away from the singularity")
 
 
 def error_model_exact(K, Bw, amplitude, frequency, t, e0):
@@ -148,14 +165,12 @@ def simulate_error_model(K, Bw, omega, t_eval, e0=None, *, rtol=ERROR_RTOL, atol
     Trajectory
         ``model = "error"``, ``u = K e``.
     """
-    K = _gain_of(K)
+    K = as_controller(K).error_model_gain
     Bw = _check_B(Bw, "Bw")
     t = _check_t(t_eval)
     e0 = np.zeros(8) if e0 is None else as_array(e0, "e0", last_dim=8)
     if e0.shape != (8,):
         raise ValueError(f"e0 must have shape (8,), got {e0.shape}")
-    if not callable(omega):
-        raise ValueError("omega must be a callable t -> array of shape (m,)")
     w = _omega_samples(omega, t, Bw.shape[1])
     start = time.perf_counter()
     if hasattr(omega, "amplitude") and hasattr(omega, "frequency"):
@@ -174,76 +189,126 @@ def simulate_error_model(K, Bw, omega, t_eval, e0=None, *, rtol=ERROR_RTOL, atol
     return Trajectory(t=t, e=e, omega=w, model="error", u=e @ K.T, info=info)
 
 
-def simulate_robot(robot, controller, q0, x_d, B, omega, t_eval, *, method="LSODA",
-                   rtol=ROBOT_RTOL, atol=ROBOT_ATOL, max_step=np.inf):
-    """Robot model: the manipulator in the loop, disturbance as the joint velocity ``J^+ B omega``.
+INJECTIONS = ("J+B", "N+Bw", "twist-base", "twist-tool", "joint")
 
-    ``q' = controller(x_m, J, x_d) + J^+ B omega(t)`` with
-    ``x_m, J = robot.fkm_and_jacobian(q)``.
+
+def _injection_matrices(injection, x, J, x_d, b):
+    """``(A, v)`` with ``theta'_w = A^+ v`` (plain NumPy; broadcasts over leading axes)."""
+    if injection == "J+B":
+        return J, b
+    if injection == "N+Bw":
+        T = hinf_T(x_d)
+        return T @ J, b @ T.T
+    if injection == "twist-base":
+        return J, 0.5 * algebra._mul(np.broadcast_to(b, x.shape), x)
+    if injection == "twist-tool":
+        return J, 0.5 * algebra._mul(x, np.broadcast_to(b, x.shape))
+    raise ValueError(f"injection must be one of {INJECTIONS}, got {injection!r}")
+
+
+def _disturbance_velocity(injection, x, J, x_d, b):
+    if injection == "joint":
+        return np.array(b, dtype=float)
+    A, v = _injection_matrices(injection, x, J, x_d, b)
+    return (np.linalg.pinv(A) @ v[..., None])[..., 0]
+
+
+def simulate_robot(robot, controller, q0, x_d, B, omega, t_eval, *, injection="J+B", model_robot=None,
+                   method="LSODA", rtol=ROBOT_RTOL, atol=ROBOT_ATOL, max_step=np.inf):
+    """Robot model: the manipulator in the loop (the reference path, scipy's ``solve_ivp``).
+
+    ``q' = controller(x_c, J_c, x_d) + theta'_w(q, t)`` with ``x_c, J_c`` from
+    the controller's kinematic model (``model_robot``, by default ``robot``)
+    and the disturbance ``theta'_w`` injected as ``injection`` says (see
+    :mod:`dqlib.closedloop`; the default ``"J+B"`` is ``J^+ B omega(t)``).
 
     Parameters
     ----------
     robot : SerialManipulator
-    controller : HInfController or BaselineController (anything with ``law(x_d)``)
+        The true arm.
+    controller : KinematicController, Design or (8, 8) gain
+        Read with :func:`~dqlib.controllers.as_controller`.
     q0 : array_like, shape (n,)
-        Initial joint angles (``q_desired`` for zero initial error).
+        Initial joint angles (``q_desired`` for zero initial error); not a singular configuration.
     x_d : array_like, shape (8,)
-    B : array_like, shape (8, m)
+    B : array_like, shape (8,) or (8, m); (n, m) for ``injection="joint"``
         Disturbance matrix of eq. (3).
     omega : callable ``t -> (m,)``
     t_eval : array_like, shape (T,)
+    injection : {"J+B", "N+Bw", "twist-base", "twist-tool", "joint"}
+    model_robot : SerialManipulator, optional
+        The controller's kinematic model when it differs from ``robot``.
     method : {"LSODA", "Radau", "BDF"}
         ``solve_ivp`` method (all stiff-capable); the Jacobian's stiff part
-        ``-N^+ K N`` is supplied analytically.  LSODA is the fastest here
-        (about 0.3 s for the 10 s Section V run, Radau about 0.7 s).
+        ``-N^+ K N`` is supplied analytically.
     rtol, atol : float
         Integrator tolerances on ``q`` (radians).
+    max_step : float
 
     Returns
     -------
     Trajectory
         ``model = "robot"``; ``theta_dot`` is the controller's command (the
-        control effort), ``info["theta_dot_disturbance"]`` the ``J^+ B omega``
-        part.
+        control effort), ``info["theta_dot_disturbance"]`` the injected part.
+
+    Raises
+    ------
+    ValueError
+        On bad shapes, a singular ``q0``, an ``omega`` returning a wrong shape or
+        a non-finite value, or an integrator failure.
     """
     from scipy.integrate import solve_ivp
 
+    controller = as_controller(controller)
     x_d = as_unit_dual_quaternion(x_d, "x_d")
     if x_d.shape != (8,):
         raise ValueError(f"x_d must have shape (8,), got {x_d.shape}")
     q0 = as_array(q0, "q0")
     if q0.shape != (robot.dof,):
         raise ValueError(f"q0 must have shape ({robot.dof},), got {q0.shape}")
-    B = _check_B(B, "B")
+    if injection not in INJECTIONS:
+        raise ValueError(f"injection must be one of {INJECTIONS}, got {injection!r}")
+    rows = robot.dof if injection == "joint" else 8
+    B = as_array(B, "B")
+    B = B[:, None] if B.ndim == 1 else B
+    if B.ndim != 2 or B.shape[0] != rows:
+        raise ValueError(f"B must have shape ({rows},) or ({rows}, m) for injection={injection!r}, got {B.shape}")
     t = _check_t(t_eval)
-    if not callable(omega):
-        raise ValueError("omega must be a callable t -> array of shape (m,)")
     if method not in ("Radau", "LSODA", "BDF"):
         raise ValueError(f"method must be 'Radau', 'LSODA' or 'BDF' (the loop is stiff), got {method!r}")
     w = _omega_samples(omega, t, B.shape[1])
-    law = controller.law(x_d)
-    fkm_and_jacobian = robot.fkm_and_jacobian
+    model = robot if model_robot is None else model_robot
+    if model.dof != robot.dof:
+        raise ValueError(f"model_robot must have the robot's {robot.dof} joints, got {model.dof}")
+    T, K = controller.law_matrices(x_d)
+    check_singular_start(model, q0, T, name="q0")
     Bc = np.ascontiguousarray(B)
+    same = model_robot is None
 
     def rhs(ti, q):
-        x, J = fkm_and_jacobian(q)
-        return law(x, J, Bc @ omega(ti))
+        x, J = robot.fkm_and_jacobian(q)
+        xc, Jc = (x, J) if same else model.fkm_and_jacobian(q)
+        value = omega(ti)
+        return law_one(xc, Jc, x_d, T, K)[0] + _disturbance_velocity(injection, x, J, x_d, Bc @ value)
 
     def jac(ti, q):
-        return law.jacobian(fkm_and_jacobian(q)[1])
+        J = robot.pose_jacobian(q)
+        return law_jacobian(J if same else model.pose_jacobian(q), J, T, K)
 
     start = time.perf_counter()
     sol = solve_ivp(rhs, (t[0], t[-1]), q0, method=method, t_eval=t, jac=jac, rtol=rtol, atol=atol,
                     max_step=max_step)
     wall = time.perf_counter() - start
-    if not sol.success:
-        raise ValueError(f"the integrator failed: {sol.message}")
-    q = sol.y.T
-    x, J = fkm_and_jacobian(q)
+    if not sol.success or sol.y.shape[1] != t.size:
+        raise ValueError(f"the integrator {method} failed: {sol.message}; try looser tolerances "
+                         f"(rtol={rtol:g}, atol={atol:g}), another method, or check for a singular configuration")
+    q = np.ascontiguousarray(sol.y.T)
+    x, J = robot.fkm_and_jacobian(q)
+    xc, Jc = (x, J) if same else model.fkm_and_jacobian(q)
     e = invariant_error(x, x_d)
-    theta_dot = law.batch(x, J)
-    disturbance = np.linalg.solve(np.swapaxes(J, 1, 2) @ J, np.swapaxes(J, 1, 2) @ (w @ B.T)[:, :, None])[..., 0]
+    theta_dot = controller.compute_many(xc, Jc, x_d)
+    disturbance = _disturbance_velocity(injection, x, J, x_d, w @ B.T)
     info = {"method": method, "rtol": rtol, "atol": atol, "nfev": sol.nfev, "njev": sol.njev,
             "nlu": sol.nlu, "wall_time": wall, "theta_dot_disturbance": disturbance,
-            "controller": getattr(controller, "name", None)}
+            "controller": getattr(controller, "name", None), "injection": injection}
     return Trajectory(t=t, e=e, omega=w, model="robot", q=q, x=x, theta_dot=theta_dot, info=info)
