@@ -1,10 +1,20 @@
-"""Figure styles, the figures of Section V, and deterministic figure files.
+"""Every figure of the book: one figure factory, the paper's styles, the figure builders.
 
 The only module of :mod:`dqlib` that imports matplotlib; ``import dqlib`` does
-not load it.  Every figure of the book is written by :func:`save_figure` to
-``figures/NAME.png`` (for the book) and ``figures/NAME.pdf`` (for papers), with
-the same name every run and no timestamps inside, so a re-run that changes
-nothing leaves ``git status`` clean.
+not load it, and it never imports pyplot (no global state, no GUI backend).
+
+One helper for every figure: :func:`figure` creates it (sizes and margins from
+:data:`LAYOUTS`, in one place; fixed margins rather than a layout engine,
+which measures every tick label and costs more than the drawing), and
+:func:`show` writes it with :func:`save_figure` under the one naming scheme
+``NN-slug`` (``NN`` the page number, ``slug`` lowercase words joined by
+``-``) and returns the image for the drawing cell to display, so the book
+shows the figure through the cell's ``mystnb: figure`` metadata (caption and
+name for ``{numref}``), never a file from ``figures/``.
+
+Where files go is :mod:`dqlib.output`'s decision (``_build/outputs`` in the
+book); until that module is installed, :func:`save_figure` applies the same
+rule itself.
 
 The figure builders take plain arrays (times, poses, norms), not simulation
 objects, so any run can be drawn.  The gains of Section V are in the
@@ -14,6 +24,7 @@ positive sample, which shows both at once.
 """
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -22,11 +33,10 @@ import numpy as np
 
 from ._validation import as_array
 
-__all__ = ["STYLES", "COMPONENT_LABELS", "figures_dir", "save_figure", "plot_components",
-           "plot_position", "plot_error_norm", "plot_effort", "set_time_axis",
-           "transient_time_grid"]
+__all__ = ["STYLES", "COMPONENT_LABELS", "LAYOUTS", "FIGURE_NAME", "figure", "show", "save_figure", "output_dir",
+           "figures_dir", "plot_components", "plot_position", "plot_error_norm", "plot_effort", "set_time_axis"]
 
-#: Line styles of the paper's captions (Figs. 1, 2 and 4).
+#: Line styles of the paper's captions (Figs. 1, 2 and 4), and of the book's own figures.
 STYLES = {
     "disturbance": {"color": "green", "linestyle": "--", "linewidth": 1.0},       # Fig. 1
     "desired": {"color": "red", "linestyle": "-.", "linewidth": 1.2},             # Fig. 1
@@ -35,85 +45,144 @@ STYLES = {
     "position_measured": {"color": "green", "linestyle": "-", "linewidth": 1.2},  # Fig. 2
     "corollary1": {"color": "black", "linestyle": "-", "linewidth": 1.2},         # Fig. 4
     "baseline": {"color": "lightgreen", "linestyle": "-", "linewidth": 1.5},      # Fig. 4, "light green"
+    "theorem1": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.2},
+    "theorem2": {"color": "tab:orange", "linestyle": "-", "linewidth": 1.2},
+    "theorem2_weighted": {"color": "tab:purple", "linestyle": "-", "linewidth": 1.2},
+    "error_model": {"color": "black", "linestyle": "-", "linewidth": 1.0},
+    "robot_model": {"color": "tab:blue", "linestyle": "--", "linewidth": 1.0},
+    "bound": {"color": "red", "linestyle": "-.", "linewidth": 1.0},
+    "paper_value": {"color": "gray", "linestyle": ":", "linewidth": 1.0},
+    "moved": {"color": "tab:red", "linestyle": "--", "linewidth": 1.0},
 }
 
 #: Names of the eight entries of ``vec x = [P(x) w, x, y, z, D(x) w, x, y, z]``.
 COMPONENT_LABELS = ("$\\mathcal{P}_w$", "$\\mathcal{P}_x$", "$\\mathcal{P}_y$", "$\\mathcal{P}_z$",
                     "$\\mathcal{D}_w$", "$\\mathcal{D}_x$", "$\\mathcal{D}_y$", "$\\mathcal{D}_z$")
 
+#: Figure sizes (inches) and margins, by kind.  Every figure of the book is one of these.
+LAYOUTS = {
+    "single": dict(figsize=(6.0, 3.8), left=0.15, right=0.97, bottom=0.14, top=0.95),
+    "square": dict(figsize=(5.5, 4.2), left=0.16, right=0.97, bottom=0.13, top=0.96),
+    "wide": dict(figsize=(8.4, 3.6), left=0.09, right=0.91, bottom=0.16, top=0.84, wspace=0.45),
+    "triple": dict(figsize=(11.0, 3.9), left=0.065, right=0.99, bottom=0.22, top=0.96, wspace=0.32),
+    "stacked": dict(figsize=(6.0, 4.8), left=0.14, right=0.97, bottom=0.11, top=0.97, hspace=0.1),
+    "components": dict(figsize=(8.0, 7.5), left=0.1, right=0.97, bottom=0.07, top=0.93, wspace=0.3,
+                       hspace=0.15),
+    "position": dict(figsize=(6.0, 5.5), left=0.14, right=0.95, bottom=0.1, top=0.95, hspace=0.15),
+}
 
-def figures_dir():
-    """The directory figures are written to.
+#: The naming scheme of figure files: the page number, then lowercase words joined by "-".
+FIGURE_NAME = re.compile(r"^[0-9]{2}-[a-z0-9]+(-[a-z0-9]+)*$")
 
-    ``$DQLIB_FIGURES`` if set, otherwise ``figures/`` at the root of the book
-    (the first parent of the working directory holding ``_config.yml``).
 
-    Raises
-    ------
-    FileNotFoundError
-        If neither is available.
+def figure(nrows=1, ncols=1, *, kind="single", sharex=False, sharey=False, **margins):
+    """A new figure (no pyplot) and its axes, sized and spaced by :data:`LAYOUTS`.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+    kind : str
+        A key of :data:`LAYOUTS`.
+    sharex, sharey : bool
+    **margins
+        Overrides of the layout's ``left``, ``right``, ``bottom``, ``top``,
+        ``wspace``, ``hspace`` (fractions of the figure).
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    axes : numpy.ndarray of Axes, shape (nrows, ncols)
     """
-    if os.environ.get("DQLIB_FIGURES"):
-        path = Path(os.environ["DQLIB_FIGURES"])
-    else:
-        here = Path.cwd().resolve()
-        roots = [p for p in (here, *here.parents) if (p / "_config.yml").is_file()]
-        if not roots:
-            raise FileNotFoundError(
-                "no _config.yml above the working directory; set DQLIB_FIGURES to choose "
-                "where figures go"
-            )
-        # The book's root is the directory above book/ when _config.yml sits in book/.
-        root = roots[0].parent if roots[0].name == "book" else roots[0]
-        path = root / "figures"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    from matplotlib.figure import Figure
+
+    if kind not in LAYOUTS:
+        raise ValueError(f"kind must be one of {sorted(LAYOUTS)}, got {kind!r}")
+    layout = dict(LAYOUTS[kind])
+    fig = Figure(figsize=layout.pop("figsize"))
+    layout.setdefault("wspace", 0.3)
+    layout.setdefault("hspace", 0.15)
+    layout.update(margins)
+    fig.subplots_adjust(**layout)
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=sharex, sharey=sharey)
+    return fig, axes
 
 
-def _save_atomically(fig, path, **options):
-    # Written beside the target and renamed over it, so a reader (or a commit) never sees half a file.
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format=path.suffix[1:], **options)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
-def save_figure(fig, name):
-    """Write ``fig`` to ``figures/NAME.png`` (150 dpi) and ``figures/NAME.pdf``.
-
-    Metadata that would change between runs (creation dates) is left out, so
-    the same figure gives the same bytes.
+def show(fig, name):
+    """Write ``fig`` (:func:`save_figure`) and return it as an image for the drawing cell to display.
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
     name : str
-        File stem, letters, digits, ``-`` and ``_`` only.
+        ``NN-slug`` (:data:`FIGURE_NAME`), e.g. ``"05-fig1-components"``.
 
     Returns
     -------
-    pathlib.Path
-        The PNG path.
-
-    Raises
-    ------
-    ValueError
-        On an empty name or one with other characters.
+    IPython.display.Image
+        The PNG written, so that the cell's output is the figure and its
+        ``mystnb: figure`` metadata can caption and number it.
     """
-    if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
-        raise ValueError(f"figure name must be letters, digits, '-' or '_', got {name!r}")
-    out = figures_dir()
-    png = out / f"{name}.png"
-    _save_atomically(fig, png, dpi=150, metadata={"Software": f"matplotlib {matplotlib.__version__}"})
-    _save_atomically(fig, out / f"{name}.pdf", metadata={"CreationDate": None, "ModDate": None})
-    return png
+    if not isinstance(name, str) or not FIGURE_NAME.match(name):
+        raise ValueError(f"figure name must follow the scheme NN-slug (page number, lowercase words joined by "
+                         f"'-'), got {name!r}")
+    from IPython.display import Image
+
+    png = Path(save_figure(fig, name))
+    return Image(data=png.read_bytes(), format="png")
+
+
+try:                                         # INFRA's one place for outputs and the one atomic writer
+    from .output import output_dir, save_figure  # noqa: F401
+except ImportError:
+    def output_dir():
+        """Where outputs go: ``$DQLIB_OUTPUT_DIR``; else ``<book root>/_build/outputs``; else ``./dqlib-outputs``."""
+        if os.environ.get("DQLIB_OUTPUT_DIR"):
+            path = Path(os.environ["DQLIB_OUTPUT_DIR"])
+        else:
+            here = Path.cwd().resolve()
+            roots = [p for p in (here, *here.parents) if (p / "_config.yml").is_file()]
+            path = roots[0] / "_build" / "outputs" if roots else here / "dqlib-outputs"
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def _save_atomically(fig, path, **options):
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
+        os.close(fd)
+        try:
+            fig.savefig(tmp, format=path.suffix[1:], **options)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+
+    def save_figure(fig, name):
+        """Write ``fig`` to ``output_dir()/NAME.png`` (150 dpi) and ``NAME.pdf``, without changing metadata.
+
+        Returns
+        -------
+        pathlib.Path
+            The PNG path.
+
+        Raises
+        ------
+        ValueError
+            On an empty name or one with characters other than letters, digits, ``-`` and ``_``.
+        """
+        if not isinstance(name, str) or not name or not all(c.isalnum() or c in "-_" for c in name):
+            raise ValueError(f"figure name must be letters, digits, '-' or '_', got {name!r}")
+        out = output_dir()
+        png = out / f"{name}.png"
+        _save_atomically(fig, png, dpi=150, metadata={"Software": f"matplotlib {matplotlib.__version__}"})
+        _save_atomically(fig, out / f"{name}.pdf", metadata={"CreationDate": None, "ModDate": None})
+        return png
+
+
+def figures_dir():
+    """Deprecated alias of :func:`output_dir` (the old ledger module calls it)."""
+    return output_dir()
 
 
 def _as_1d(values, name):
@@ -148,25 +217,6 @@ def _check_series(values, t, name, width=None):
     return values
 
 
-def transient_time_grid(t1=10.0, *, first=1e-6, split=0.1, n_log=400, dt=0.01):
-    """Output times that resolve a millisecond transient and a run of seconds.
-
-    ``0``, then ``n_log`` log-spaced times from ``first`` to ``split``, then a
-    uniform step ``dt`` up to ``t1``: about ``n_log + (t1 - split)/dt`` samples
-    instead of the ``t1/first`` a uniform grid would need.
-
-    Returns
-    -------
-    numpy.ndarray
-    """
-    if not 0 < first < split < t1 or n_log < 2 or not 0 < dt <= t1 - split:
-        raise ValueError(f"need 0 < first < split < t1, n_log >= 2 and 0 < dt <= t1 - split; got "
-                         f"first={first}, split={split}, t1={t1}, n_log={n_log}, dt={dt}")
-    steps = int(round((t1 - split) / dt))
-    return np.concatenate([[0.0], np.geomspace(first, split, n_log), split + (t1 - split) *
-                           np.arange(1, steps + 1) / steps])
-
-
 def set_time_axis(ax, t, time_scale):
     """Linear axis over ``[t0, t_end]`` or log axis from the first positive sample.
 
@@ -192,18 +242,6 @@ def set_time_axis(ax, t, time_scale):
         ax.set_xlim(t[keep][0], t[-1])
         return keep
     raise ValueError(f"time_scale must be 'linear' or 'log', got {time_scale!r}")
-
-
-def _new_figure(nrows, ncols, figsize, sharex=False, **margins):
-    from matplotlib.figure import Figure  # no pyplot: no global state, no GUI backend
-    # Fixed margins rather than a layout engine: constrained layout measures every tick
-    # label of every axis and costs more than the drawing itself.
-    fig = Figure(figsize=figsize)
-    adjust = dict(left=0.1, right=0.9, bottom=0.12, top=0.84, wspace=0.45, hspace=0.15)
-    adjust.update(margins)
-    fig.subplots_adjust(**adjust)
-    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=sharex)
-    return fig, axes
 
 
 def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABELS):
@@ -235,10 +273,11 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     scale = np.abs(omega).max()
     if scale == 0:
         raise ValueError("omega is identically zero")
-    fig, axes = _new_figure(4, 2, (8.0, 7.5), sharex=True, bottom=0.07, top=0.93, wspace=0.25)
+    fig, axes = figure(4, 2, kind="components", sharex=True)
     for i, ax in enumerate(axes.T.ravel()):   # primary part in the left column, dual part right
         keep = set_time_axis(ax, t, time_scale)
-        ax.label_outer(remove_inner_ticks=True)
+        if i not in (3, 7):                   # x tick labels on the bottom row only; y tick labels everywhere
+            ax.tick_params(labelbottom=False)
         ax.plot(t[keep], omega[keep] / scale, **STYLES["disturbance"],
                 label=f"disturbance $\\omega(t)/{scale:.3g}$")
         ax.axhline(x_d[i], **STYLES["desired"], label="desired $x_d$")
@@ -269,7 +308,7 @@ def plot_position(t, p, p_d, *, time_scale="log"):
     t = _check_time(t)
     p = _check_series(p, t, "p", 3)
     p_d = _check_vector(p_d, "p_d", 3)
-    fig, axes = _new_figure(3, 1, (6.0, 5.5), sharex=True, left=0.14, right=0.95, bottom=0.1, top=0.95)
+    fig, axes = figure(3, 1, kind="position", sharex=True)
     for i, (ax, name) in enumerate(zip(axes[:, 0], "xyz")):
         keep = set_time_axis(ax, t, time_scale)
         ax.axhline(p_d[i], **STYLES["position_reference"], label="reference")
@@ -301,7 +340,7 @@ def plot_error_norm(t, e_norm, omega, *, time_scales=("linear", "log")):
     t = _check_time(t)
     e_norm = _check_series(e_norm, t, "e_norm", 1)[:, 0]
     omega = _check_series(omega, t, "omega")
-    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.6), bottom=0.16)
+    fig, axes = figure(1, len(time_scales), kind="wide")
     for ax, scale in zip(axes[0], time_scales):
         keep = set_time_axis(ax, t, scale)
         ax.plot(t[keep], e_norm[keep], **STYLES["measured"], label="$\\|\\mathrm{vec}\\,e(t)\\|_2$")
@@ -339,7 +378,7 @@ def plot_effort(t, efforts, *, styles=("corollary1", "baseline"), time_scales=("
         raise ValueError(f"need one style per effort curve, got {len(efforts)} curves and "
                          f"{len(styles)} styles")
     curves = {label: _check_series(v, t, f"efforts[{label!r}]", 1)[:, 0] for label, v in efforts.items()}
-    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.6), bottom=0.16)
+    fig, axes = figure(1, len(time_scales), kind="wide")
     for ax, scale in zip(axes[0], time_scales):
         keep = set_time_axis(ax, t, scale)
         # Light green first, underneath, so the black curve stays visible where they overlap.

@@ -163,3 +163,13 @@ def test_bad_model_and_injection_are_named():
         ex.alpha_for_ratio(model="robots")
     with pytest.raises(ValueError, match="injection"):
         ex.alpha_for_ratio(injection="twist")
+
+
+def test_transient_time_grid_resolves_both_time_scales():
+    t = ex.transient_time_grid(10.0, first=1e-6, split=0.1, n_log=400, dt=0.01)
+    assert t[0] == 0.0 and t[1] == 1e-6 and t[-1] == ex.T1
+    assert np.all(np.diff(t) > 0)
+    assert t.size == 1 + 400 + 990
+    np.testing.assert_allclose(np.diff(t[401:]), 0.01, rtol=1e-9)
+    with pytest.raises(ValueError):
+        ex.transient_time_grid(0.05)          # split beyond t1

@@ -14,7 +14,7 @@ from dqlib import plotting  # noqa: E402
 
 @pytest.fixture
 def out(tmp_path, monkeypatch):
-    monkeypatch.setenv("DQLIB_FIGURES", str(tmp_path))
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", str(tmp_path))
     return tmp_path
 
 
@@ -54,19 +54,41 @@ def test_bad_figure_names_are_rejected(out, name):
         plotting.save_figure(fig, name)
 
 
-def test_figures_dir_without_a_book_raises(tmp_path, monkeypatch):
-    monkeypatch.delenv("DQLIB_FIGURES", raising=False)
-    monkeypatch.chdir(tmp_path)
-    with pytest.raises(FileNotFoundError, match="_config.yml"):
-        plotting.figures_dir()
-
-
-def test_figures_dir_is_next_to_book(tmp_path, monkeypatch):
-    monkeypatch.delenv("DQLIB_FIGURES", raising=False)
+def test_outputs_go_under_build_of_the_book(tmp_path, monkeypatch):
+    monkeypatch.delenv("DQLIB_OUTPUT_DIR", raising=False)
     (tmp_path / "book").mkdir()
     (tmp_path / "_config.yml").write_text("title: t\n")
     monkeypatch.chdir(tmp_path / "book")
-    assert plotting.figures_dir() == tmp_path / "figures"
+    assert plotting.output_dir() == tmp_path / "_build" / "outputs"
+
+
+def test_show_writes_under_the_naming_scheme_and_returns_the_image(out):
+    t = sample_run()[0]
+    fig = plotting.plot_error_norm(t, np.ones(t.size), np.ones(t.size))
+    image = plotting.show(fig, "05-fig3-error-norm")
+    assert (out / "05-fig3-error-norm.png").read_bytes() == image.data
+    for bad in ("fig3", "5-fig3", "05_fig3", "05-Fig3", "05-fig3-"):
+        with pytest.raises(ValueError, match="NN-slug"):
+            plotting.show(fig, bad)
+
+
+def test_figure_uses_the_layouts_and_no_pyplot():
+    fig, axes = plotting.figure(2, 3, kind="triple")
+    assert axes.shape == (2, 3) and tuple(fig.get_size_inches()) == plotting.LAYOUTS["triple"]["figsize"]
+    assert fig.subplotpars.left == plotting.LAYOUTS["triple"]["left"]
+    with pytest.raises(ValueError, match="kind"):
+        plotting.figure(kind="poster")
+    code = "import sys, dqlib.plotting as p; p.figure(); print('matplotlib.pyplot' in sys.modules)"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == "False"
+
+
+def test_fig1_right_column_keeps_its_y_tick_labels():
+    t, x, x_d, omega = sample_run()
+    fig = plotting.plot_components(t, x, x_d, omega)
+    fig.canvas.draw()
+    right = fig.axes[1::2]                   # axes are created row by row: odd ones are the right column
+    assert all(any(label.get_visible() and label.get_text() for label in ax.get_yticklabels()) for ax in right)
 
 
 def test_the_caption_styles_of_the_paper():
@@ -119,13 +141,3 @@ def test_bad_inputs_raise_value_errors():
         plotting.plot_components(t, np.where(t[:, None] > 0.5, np.nan, x), x_d, omega)
     with pytest.raises(ValueError, match="x_d must have shape"):
         plotting.plot_components(t, x, x_d[:7], omega)
-
-
-def test_transient_time_grid_resolves_both_time_scales():
-    t = plotting.transient_time_grid(10.0, first=1e-6, split=0.1, n_log=400, dt=0.01)
-    assert t[0] == 0.0 and t[1] == 1e-6 and t[-1] == 10.0
-    assert np.all(np.diff(t) > 0)
-    assert t.size == 1 + 400 + 990
-    np.testing.assert_allclose(np.diff(t[401:]), 0.01, rtol=1e-9)
-    with pytest.raises(ValueError):
-        plotting.transient_time_grid(0.05)          # split beyond t1
