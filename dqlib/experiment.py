@@ -76,7 +76,7 @@ __all__ = [
     "corollary1_design", "corollary1_gain", "theorem1_design", "theorem2_design", "run", "corollary1_run",
     "baseline_run", "noise_to_error_ratio_of", "corollary1_ratio", "baseline_ratio", "alpha_for_ratio",
     "matched_baseline_gain", "disturbance_map", "linearised_arm", "ratio_constant", "gamma_violation_alpha",
-    "effort_measures", "invariance_check", "trivial_lmi_certificate", "scaled_lmi_max_eig",
+    "effort_measures", "scale_to_ratio", "invariance_check", "trivial_lmi_certificate", "scaled_lmi_max_eig",
     "run_error_model", "run_robot_model",
 ]
 
@@ -533,6 +533,19 @@ def _matched_baseline_gain(target, model, injection, key):
         guess = np.linalg.norm(linearised_arm(np.eye(8), injection=injection, base=base)[1]) / target
     return _inverse_root(lambda k: baseline_ratio(k, model=model, injection=injection, base=base), target,
                          guess, rtol=1e-7 if model == "robot" else 1e-10)
+
+
+def scale_to_ratio(gain, target, *, model="robot", injection="J+B", base=None):
+    """The factor ``s`` with ``ratio(s K) = target`` for an (8, 8) gain or a design (equal achieved attenuation).
+
+    Not cached (the gain is an array).  The ratio of ``s K`` is close to
+    ``ratio(K) / s``; solved like :func:`alpha_for_ratio`.
+    """
+    _check_model(model)
+    K = np.asarray(getattr(gain, "K", gain), dtype=float)
+    first = noise_to_error_ratio_of(K, model=model, injection=injection, base=base)
+    return _inverse_root(lambda v: noise_to_error_ratio_of(v * K, model=model, injection=injection, base=base),
+                         float(target), first / float(target), rtol=1e-7 if model == "robot" else 1e-10)
 
 
 # --- the linearised arm ----------------------------------------------------------------------------------

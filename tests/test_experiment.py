@@ -173,3 +173,12 @@ def test_transient_time_grid_resolves_both_time_scales():
     np.testing.assert_allclose(np.diff(t[401:]), 0.01, rtol=1e-9)
     with pytest.raises(ValueError):
         ex.transient_time_grid(0.05)          # split beyond t1
+
+
+def test_scale_to_ratio_gives_equal_achieved_attenuation():
+    K = ex.theorem1_design().K
+    target = ex.corollary1_ratio(model="error")
+    s = ex.scale_to_ratio(K, target, model="error")
+    assert abs(ex.noise_to_error_ratio_of(s * K, model="error") / target - 1) < 1e-8
+    # independent route: at 5 rad/s the error-model ratio is ~ ||K^-1 B_w||, so s ~ ||K^-1 B_w|| / target
+    assert abs(s / (np.linalg.norm(np.linalg.solve(K, ex.section_v().Bw)) / target) - 1) < 2e-3
