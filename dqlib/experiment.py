@@ -72,6 +72,7 @@ except ImportError:                     # the reference simulator (LSODA)
 __all__ = [
     "GAMMA", "ALPHA", "T1", "DT", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY", "PAPER_RATIO", "B",
     "THETA_INIT_DEG", "THETA_DESIRED_DEG", "INJECTIONS", "MODELS", "CPP_EXAMPLE", "CPP_EXAMPLE_ALPHA",
+    "RELATED_JOINT_SPEED_LIMITS", "RELATED_JOINT_SPEED_LIMITS_SOURCE",
     "FAST_PATH", "SectionV", "section_v", "CosineDisturbance", "time_grid", "transient_time_grid",
     "corollary1_design", "corollary1_gain", "theorem1_design", "theorem2_design", "run", "corollary1_run",
     "baseline_run", "noise_to_error_ratio_of", "corollary1_ratio", "baseline_ratio", "alpha_for_ratio",
@@ -106,6 +107,13 @@ MODELS = ("error", "robot", "linearised")
 CPP_EXAMPLE = ("dqrobotics/cpp, trunk/C++/examples/schunk_hinfinitycontrol_example.cpp at commit ddecfcb "
                "(a 7-joint Schunk arm, B = eight ones)")
 CPP_EXAMPLE_ALPHA = 2.0
+
+#: Joint speed limits [rad/s] of a *related* arm, the Comau Smart5 Six, from a public MoveIt configuration
+#: (not the SMART SiX of the paper; no limits of that arm are at hand).
+RELATED_JOINT_SPEED_LIMITS = np.array([2.443, 2.792, 2.967, 7.854, 6.545, 9.6])
+RELATED_JOINT_SPEED_LIMITS.setflags(write=False)
+RELATED_JOINT_SPEED_LIMITS_SOURCE = ("iaslab-unipd/smart5six_moveit_config, config/joint_limits.yaml at commit "
+                                     "e93e9eb (Comau Smart5 Six)")
 
 
 @dataclass(frozen=True)
