@@ -355,7 +355,7 @@ def _simulator_supports_injection():
 
 
 def run(design_or_controller, *, model="robot", zero_initial_error=False, injection="J+B", base=None,
-        t_eval=None, disturbance=True, negate_x_d=False, B=None):
+        t_eval=None, disturbance=True, negate_x_d=False, B=None, q0=None):
     """One Section V run of a design, a controller or a gain.
 
     Parameters
@@ -375,6 +375,8 @@ def run(design_or_controller, *, model="robot", zero_initial_error=False, inject
         Target ``-x_d``, the same pose on the other sheet of the double cover.
     B : array_like, optional
         Disturbance matrix; the injection's default (see module notes).
+    q0 : array_like (n,), optional
+        Initial joint angles of a robot run (overrides ``zero_initial_error``).
 
     Returns
     -------
@@ -389,7 +391,8 @@ def run(design_or_controller, *, model="robot", zero_initial_error=False, inject
     x_d = -np.asarray(s.x_d) if negate_x_d else np.asarray(s.x_d)
     if model == "robot":
         controller = _controller(design_or_controller)
-        q0 = s.q_desired if zero_initial_error else s.q_init
+        if q0 is None:
+            q0 = s.q_desired if zero_initial_error else s.q_init
         kwargs = {}
         if injection != "J+B" or _simulator_supports_injection():
             if not _simulator_supports_injection():
