@@ -77,7 +77,7 @@ __all__ = [
     "corollary1_design", "corollary1_gain", "theorem1_design", "theorem2_design", "run", "corollary1_run",
     "baseline_run", "noise_to_error_ratio_of", "corollary1_ratio", "baseline_ratio", "alpha_for_ratio",
     "matched_baseline_gain", "disturbance_map", "linearised_arm", "ratio_constant", "gamma_violation_alpha",
-    "effort_measures", "scale_to_ratio", "invariance_check", "trivial_lmi_certificate", "scaled_lmi_max_eig",
+    "effort_measures", "scale_to_ratio", "theorem1_as_theorem2", "invariance_check", "trivial_lmi_certificate", "scaled_lmi_max_eig",
     "run_error_model", "run_robot_model",
 ]
 
@@ -307,6 +307,44 @@ def theorem2_design(c_are=None, M="sigma_hat", *, base=None):
 def _theorem2_design(c_are, M, key):
     s = _section_v(key)
     return are_gain(s.Bw, s.gamma, c_are, _named_M(M, s.Bw, s.gamma))
+
+
+def _certificate(design):
+    """``(P, G)`` of a design, whichever layout the design record has."""
+    cert = getattr(design, "certificate", None)
+    if cert is not None:
+        return np.asarray(cert.P, dtype=float), np.asarray(cert.G, dtype=float)
+    return np.asarray(design.P, dtype=float), np.asarray(design.G, dtype=float)
+
+
+def theorem1_as_theorem2(design=None, *, base=None):
+    """Remark 1's equivalence, checked: Theorem 1's solution read as a Theorem 2 design.
+
+    With ``K = P^-1 G`` the proof's ``K' = K P^-1 = P^-1 G P^-1``; Theorem 2's
+    ``M = 2 K' - B_w B_w^T / gamma^2`` and ``C_ARE = P M P``.  The equivalence
+    needs ``M > 0`` and ``C_ARE > I`` (Theorem 2's proof), not ``C_ARE = alpha I``
+    (its statement).
+
+    Returns
+    -------
+    dict
+        ``M_min_eig`` (> 0), ``c_are_eigenvalues`` (sorted; > 1), ``are_residual`` (relative,
+        ``P M P - C_ARE`` by construction ~ 0) and ``K_gap`` (relative gap between
+        Theorem 2's gain ``(B_w B_w^T/gamma^2 + M) P / 2`` and ``K``).
+    """
+    d = theorem1_design(base=base) if design is None else design
+    s = section_v(base)
+    P, G = _certificate(d)
+    Pinv = np.linalg.inv(P)
+    K_prime = Pinv @ G @ Pinv
+    M = 2 * K_prime - s.Bw @ s.Bw.T / s.gamma**2
+    M = 0.5 * (M + M.T)
+    C = P @ M @ P
+    C = 0.5 * (C + C.T)
+    K2 = 0.5 * (s.Bw @ s.Bw.T / s.gamma**2 + M) @ P
+    K = np.asarray(d.K, dtype=float)
+    return {"M_min_eig": float(np.linalg.eigvalsh(M)[0]), "c_are_eigenvalues": np.linalg.eigvalsh(C),
+            "K_gap": float(np.abs(K2 - K).max() / np.abs(K).max())}
 
 
 # --- controllers and runs ------------------------------------------------------------------------------

@@ -182,3 +182,12 @@ def test_scale_to_ratio_gives_equal_achieved_attenuation():
     assert abs(ex.noise_to_error_ratio_of(s * K, model="error") / target - 1) < 1e-8
     # independent route: at 5 rad/s the error-model ratio is ~ ||K^-1 B_w||, so s ~ ||K^-1 B_w|| / target
     assert abs(s / (np.linalg.norm(np.linalg.solve(K, ex.section_v().Bw)) / target) - 1) < 2e-3
+
+
+def test_remark1_equivalence_theorem1_read_as_theorem2():
+    r = ex.theorem1_as_theorem2()
+    assert r["M_min_eig"] > 0 and r["c_are_eigenvalues"].min() > 1 - 1e-6
+    assert r["K_gap"] < 1e-8                 # Theorem 2's gain formula with that M gives back Theorem 1's K
+    # independent route: Corollary 1 read the same way gives M = sigma_hat I and C_ARE = alpha^2 I exactly
+    c = ex.theorem1_as_theorem2(ex.corollary1_design())
+    assert np.allclose(c["c_are_eigenvalues"], ex.ALPHA**2, rtol=1e-9)
