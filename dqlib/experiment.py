@@ -730,11 +730,14 @@ def run_error_model(controller, *, zero_initial_error=True, t1=T1, dt=DT, setup=
 
 
 def run_robot_model(controller, *, zero_initial_error=False, t1=T1, dt=DT, setup=None, **kwargs):
-    """Section V in the robot model (kept for the tests and the benchmarks; prefer :func:`run`).
+    """Section V in the robot model with the *reference* simulator (kept for the tests and the benchmarks).
 
-    Extra keyword arguments go to the robot simulator.
+    Extra keyword arguments go to :func:`dqlib.simulation.simulate_robot` (``method``, ``rtol``, ...);
+    prefer :func:`run`, which takes the fast path when it is installed.
     """
+    from .simulation import simulate_robot
+
     s = section_v() if setup is None else setup
     q0 = s.q_desired if zero_initial_error else s.q_init
-    return _simulate_robot(s.robot, _controller(controller), np.array(q0), np.array(s.x_d), np.asarray(s.B),
-                           s.omega, time_grid(t1, dt), **kwargs)
+    return simulate_robot(s.robot, _controller(controller), np.array(q0), np.array(s.x_d), np.asarray(s.B),
+                          s.omega, time_grid(t1, dt), **kwargs)
