@@ -118,18 +118,51 @@ RELATED_JOINT_SPEED_LIMITS_SOURCE = ("iaslab-unipd/smart5six_moveit_config, conf
 
 @dataclass(frozen=True)
 class CosineDisturbance:
-    """``omega(t) = amplitude cos(frequency t)`` as a callable ``t -> (1,)`` array."""
+    """``omega(t) = amplitude cos(frequency t)`` as a callable ``t -> (1,)`` array.
+
+    Parameters
+    ----------
+    amplitude : float
+    frequency : float
+        Angular frequency, rad/s.
+    """
 
     amplitude: float
     frequency: float
 
     def __call__(self, t):
+        """The disturbance at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+
+        Returns
+        -------
+        numpy.ndarray, shape (1,)
+        """
         return np.array([self.amplitude * np.cos(self.frequency * t)])
 
 
 @dataclass(frozen=True, eq=False)
 class SectionV:
-    """The Section V setup in one base frame.  See :func:`section_v`."""
+    """The Section V setup in one base frame.  See :func:`section_v`.
+
+    Parameters
+    ----------
+    robot : SerialManipulator
+    q_init, q_desired : numpy.ndarray, shape (6,)
+        Joint angles of ``x_init`` and ``x_d`` [rad].
+    x_init, x_d : numpy.ndarray, shape (8,)
+    B : numpy.ndarray, shape (8, 1)
+    Bw : numpy.ndarray, shape (8, 1)
+        ``H-(x_d) C8 B``.
+    gamma : float
+    omega : CosineDisturbance
+    disturbance_amplitude, disturbance_frequency : float
+    base : numpy.ndarray, shape (8,)
+        The base frame (identity for the printed one).
+    """
 
     robot: SerialManipulator
     q_init: np.ndarray
@@ -209,7 +242,19 @@ def _section_v(key):
 
 
 def time_grid(t1=T1, dt=DT):
-    """Output times ``0, dt, ..., t1`` of the ratio runs."""
+    """Output times ``0, dt, ..., t1`` of the ratio runs.
+
+    Parameters
+    ----------
+    t1 : float
+        End time, seconds.
+    dt : float
+        Output step, seconds.
+
+    Returns
+    -------
+    numpy.ndarray
+    """
     return np.linspace(0.0, t1, int(round(t1 / dt)) + 1)
 
 
@@ -219,6 +264,19 @@ def transient_time_grid(t1=T1, *, first=1e-6, split=0.1, n_log=400, dt=0.01):
     ``0``, then ``n_log`` log-spaced times from ``first`` to ``split``, then a
     uniform step ``dt`` up to ``t1``: about ``n_log + (t1 - split)/dt`` samples
     instead of the ``t1/first`` a uniform grid would need.
+
+    Parameters
+    ----------
+    t1 : float
+        End time, seconds.
+    first : float
+        First positive output time.
+    split : float
+        End of the log-spaced part.
+    n_log : int
+        Number of log-spaced times.
+    dt : float
+        Output step, seconds.
 
     Returns
     -------
@@ -235,7 +293,19 @@ def transient_time_grid(t1=T1, *, first=1e-6, split=0.1, n_log=400, dt=0.01):
 # --- designs ---------------------------------------------------------------------------------------------
 
 def corollary1_design(alpha=ALPHA, *, base=None):
-    """Corollary 1, eq. (14), at ``gamma = GAMMA`` and the given ``alpha`` (> 1); cached."""
+    """Corollary 1, eq. (14), at ``gamma = GAMMA`` and the given ``alpha`` (> 1); cached.
+
+    Parameters
+    ----------
+    alpha : float
+        Corollary 1's scalar (> 1 for a design; any > 0 where the gain is continued).
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    Design
+    """
     return _corollary1_design(float(alpha), _base_key(base))
 
 
@@ -249,13 +319,34 @@ def corollary1_gain(alpha, *, base=None):
     """``alpha K(1)``: Corollary 1's gain continued to any ``alpha > 0`` (for root finding).
 
     Eq. (14) is linear in ``alpha``; the design itself needs ``alpha > 1``.
+
+    Parameters
+    ----------
+    alpha : float
+        Corollary 1's scalar (> 1 for a design; any > 0 where the gain is continued).
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    numpy.ndarray, shape (8, 8)
     """
     K = corollary1_design(2.0, base=base).K / 2.0 * float(alpha)
     return K
 
 
 def theorem1_design(*, base=None):
-    """Theorem 1 (LMI (9)), the solver's default objective, at ``gamma = GAMMA``; cached."""
+    """Theorem 1 (LMI (9)), the solver's default objective, at ``gamma = GAMMA``; cached.
+
+    Parameters
+    ----------
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    Design
+    """
     return _theorem1_design(_base_key(base))
 
 
@@ -324,6 +415,13 @@ def theorem1_as_theorem2(design=None, *, base=None):
     ``M = 2 K' - B_w B_w^T / gamma^2`` and ``C_ARE = P M P``.  The equivalence
     needs ``M > 0`` and ``C_ARE > I`` (Theorem 2's proof), not ``C_ARE = alpha I``
     (its statement).
+
+    Parameters
+    ----------
+    design : Design, optional
+        A design with a certificate ``(P, G)``; Theorem 1's if None.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
 
     Returns
     -------
@@ -457,13 +555,46 @@ def _ratio(trajectory):
 
 
 def noise_to_error_ratio_of(design_or_controller, *, model="robot", injection="J+B", base=None, B=None):
-    """The paper's ratio ``int ||e|| / int |omega|`` over ``[0, T1]`` from zero initial error."""
+    """The paper's ratio ``int ||e|| / int |omega|`` over ``[0, T1]`` from zero initial error.
+
+    Parameters
+    ----------
+    design_or_controller : Design, controller or array_like (8, 8)
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+    B : array_like, optional
+        Disturbance matrix; the injection's default if None.
+
+    Returns
+    -------
+    float
+    """
     return _ratio(run(design_or_controller, model=model, zero_initial_error=True, injection=injection,
                       base=base, B=B))
 
 
 def corollary1_ratio(alpha=ALPHA, *, model="robot", injection="J+B", base=None):
-    """Corollary 1's ratio (zero initial error) with the gain ``alpha K(1)``; cached."""
+    """Corollary 1's ratio (zero initial error) with the gain ``alpha K(1)``; cached.
+
+    Parameters
+    ----------
+    alpha : float
+        Corollary 1's scalar (> 1 for a design; any > 0 where the gain is continued).
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    float
+    """
     return _corollary1_ratio(float(alpha), model, injection, _base_key(base))
 
 
@@ -474,7 +605,23 @@ def _corollary1_ratio(alpha, model, injection, key):
 
 
 def baseline_ratio(k, *, model="robot", injection="J+B", base=None):
-    """The ratio of the baseline [11] with gain ``k`` (zero initial error, on ``vec e``); cached."""
+    """The ratio of the baseline [11] with gain ``k`` (zero initial error, on ``vec e``); cached.
+
+    Parameters
+    ----------
+    k : float
+        The baseline's scalar gain, > 0.
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    float
+    """
     return _baseline_ratio(float(k), model, injection, _base_key(base))
 
 
@@ -487,7 +634,27 @@ def _baseline_ratio(k, model, injection, key):
 
 def corollary1_run(alpha=ALPHA, *, zero_initial_error=False, injection="J+B", base=None, disturbance=True,
                    negate_x_d=False):
-    """The Corollary 1 run of Figs. 1-4 (robot model, :func:`transient_time_grid`); cached."""
+    """The Corollary 1 run of Figs. 1-4 (robot model, :func:`transient_time_grid`); cached.
+
+    Parameters
+    ----------
+    alpha : float
+        Corollary 1's scalar (> 1 for a design; any > 0 where the gain is continued).
+    zero_initial_error : bool
+        Start at ``theta_d`` (zero error) instead of ``theta_init``.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+    disturbance : bool
+        ``False`` runs with ``omega = 0``.
+    negate_x_d : bool
+        Target ``-x_d`` (the same pose, the other sheet of the double cover).
+
+    Returns
+    -------
+    Trajectory
+    """
     return _corollary1_run(float(alpha), bool(zero_initial_error), injection, _base_key(base), bool(disturbance),
                            bool(negate_x_d))
 
@@ -501,7 +668,25 @@ def _corollary1_run(alpha, zero, injection, key, disturbance, negate):
 
 
 def baseline_run(k, *, zero_initial_error=False, injection="J+B", base=None, disturbance=True):
-    """The baseline [11] with gain ``k`` on the robot, :func:`transient_time_grid`; cached."""
+    """The baseline [11] with gain ``k`` on the robot, :func:`transient_time_grid`; cached.
+
+    Parameters
+    ----------
+    k : float
+        The baseline's scalar gain, > 0.
+    zero_initial_error : bool
+        Start at ``theta_d`` (zero error) instead of ``theta_init``.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+    disturbance : bool
+        ``False`` runs with ``omega = 0``.
+
+    Returns
+    -------
+    Trajectory
+    """
     return _baseline_run(float(k), bool(zero_initial_error), injection, _base_key(base), bool(disturbance))
 
 
@@ -538,6 +723,21 @@ def alpha_for_ratio(target=PAPER_RATIO, *, model="robot", injection="J+B", base=
 
     A root below 1 is returned as is: no admissible ``alpha`` (> 1) gives a
     ratio as large as ``target``.
+
+    Parameters
+    ----------
+    target : float
+        The ratio to reach.
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    float
     """
     _check_model(model)
     _check_injection(injection)
@@ -554,7 +754,21 @@ def _alpha_for_ratio(target, model, injection, key):
 
 
 def gamma_violation_alpha(*, model="robot", injection="J+B", base=None):
-    """The ``alpha`` below which Corollary 1's achieved ratio exceeds ``GAMMA`` (:func:`alpha_for_ratio` at ``GAMMA``)."""
+    """The ``alpha`` below which Corollary 1's achieved ratio exceeds ``GAMMA`` (:func:`alpha_for_ratio` at ``GAMMA``).
+
+    Parameters
+    ----------
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    float
+    """
     return alpha_for_ratio(GAMMA, model=model, injection=injection, base=base)
 
 
@@ -564,6 +778,21 @@ def matched_baseline_gain(*, target=None, model="robot", injection="J+B", base=N
     ``target`` defaults to Corollary 1's ratio at ``ALPHA`` in the same model
     (Fig. 4's "same control performance").  The ratio is measured on the
     invariant error ``vec e``, from zero initial error.
+
+    Parameters
+    ----------
+    target : float
+        The ratio to reach.
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    float
     """
     _check_model(model)
     _check_injection(injection)
@@ -589,6 +818,23 @@ def scale_to_ratio(gain, target, *, model="robot", injection="J+B", base=None):
 
     Not cached (the gain is an array).  The ratio of ``s K`` is close to
     ``ratio(K) / s``; solved like :func:`alpha_for_ratio`.
+
+    Parameters
+    ----------
+    gain : array_like (8, 8) or Design
+        The gain to scale.
+    target : float
+        The ratio to reach.
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+
+    Returns
+    -------
+    float
     """
     _check_model(model)
     K = np.asarray(getattr(gain, "K", gain), dtype=float)
@@ -605,6 +851,15 @@ def disturbance_map(injection="J+B", *, base=None, B=None):
     ``J^+ B``, ``N^+ B_w``, ``J^+ (H-(x_d) xi / 2)``, ``J^+ (H+(x_d) xi / 2)`` or
     ``B`` for the five injections (``vec(xi x) = H-(x) vec xi``,
     ``vec(x xi) = H+(x) vec xi``).
+
+    Parameters
+    ----------
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+    B : array_like, optional
+        Disturbance matrix; the injection's default if None.
 
     Returns
     -------
@@ -643,6 +898,16 @@ def linearised_arm(design_or_controller, *, injection="J+B", base=None, B=None):
     identity on the two directions outside ``range(N)``, which ``B_eff`` never
     excites, keeps ``A`` invertible).
 
+    Parameters
+    ----------
+    design_or_controller : Design, controller or array_like (8, 8)
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+    B : array_like, optional
+        Disturbance matrix; the injection's default if None.
+
     Returns
     -------
     A : numpy.ndarray (8, 8)
@@ -659,14 +924,42 @@ def linearised_arm(design_or_controller, *, injection="J+B", base=None, B=None):
 
 
 def ratio_constant(*, model="linearised", injection="J+B", base=None, alpha=ALPHA):
-    """``c = alpha * ratio(alpha)``, the constant of ``ratio ~ c / alpha`` for Corollary 1."""
+    """``c = alpha * ratio(alpha)``, the constant of ``ratio ~ c / alpha`` for Corollary 1.
+
+    Parameters
+    ----------
+    model : {"robot", "error", "linearised"}
+        The model the number holds in.
+    injection : str
+        How the disturbance reaches the arm, one of :data:`INJECTIONS`.
+    base : array_like, shape (8,), optional
+        Unit dual quaternion of a moved base frame (see the module notes); the printed frame if None.
+    alpha : float
+        Corollary 1's scalar (> 1 for a design; any > 0 where the gain is continued).
+
+    Returns
+    -------
+    float
+    """
     return float(alpha) * corollary1_ratio(alpha, model=model, injection=injection, base=base)
 
 
 # --- effort, invariance, certificates -------------------------------------------------------------------
 
 def effort_measures(t, theta_dot):
-    """``peak = max ||theta'||``, ``integral = int ||theta'|| dt``, ``energy = int ||theta'||^2 dt`` (trapezoid)."""
+    """``peak = max ||theta'||``, ``integral = int ||theta'|| dt``, ``energy = int ||theta'||^2 dt`` (trapezoid).
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+        Times, strictly increasing.
+    theta_dot : array_like, shape (T, n)
+        Joint velocities.
+
+    Returns
+    -------
+    dict
+    """
     t = np.asarray(t, dtype=float)
     speed = np.linalg.norm(np.asarray(theta_dot, dtype=float), axis=1)
     trap = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
@@ -677,6 +970,15 @@ def invariance_check(n=500, seed=2013, translation_scale=0.5):
     """Section IV-A: ``max |e(y x_m, y x_d) - e(x_m, x_d)|`` over ``n`` seeded random poses and frames ``y``.
 
     Also returns the same for the plain ``R^8`` difference of [11], which is not invariant.
+
+    Parameters
+    ----------
+    n : int
+        Number of random cases.
+    seed : int
+        Seed of :func:`numpy.random.default_rng`.
+    translation_scale : float
+        Standard deviation of each translation coordinate [m].
 
     Returns
     -------
@@ -702,6 +1004,17 @@ def trivial_lmi_certificate(gamma, Bw=None):
     ``I - 2 G + B_w B_w^T / gamma^2 < 0``, which ``g = 1 + ||B_w||^2/gamma^2``
     satisfies with a wide margin: feasibility of (9) carries no information
     about ``gamma``.
+
+    Parameters
+    ----------
+    gamma : float
+        Attenuation level, > 0.
+    Bw : array_like, shape (8, m)
+        Disturbance matrix of the error dynamics (Section V's if None).
+
+    Returns
+    -------
+    P, G : numpy.ndarray, shape (8, 8)
     """
     Bw = section_v().Bw if Bw is None else np.asarray(Bw, dtype=float)
     g = 1.0 + np.linalg.norm(Bw, 2) ** 2 / gamma**2
@@ -714,6 +1027,19 @@ def scaled_lmi_max_eig(P, G, Bw, gamma):
     Congruence keeps the sign of every eigenvalue, and after it both diagonal
     blocks are of order one, so round-off cannot flip the verdict however
     small ``gamma`` is.  Negative: the point is feasible.
+
+    Parameters
+    ----------
+    P : array_like, shape (8, 8)
+    G : array_like, shape (8, 8)
+    Bw : array_like, shape (8, m)
+        Disturbance matrix of the error dynamics (Section V's if None).
+    gamma : float
+        Attenuation level, > 0.
+
+    Returns
+    -------
+    float
     """
     Bw = np.asarray(Bw, dtype=float)
     m = Bw.shape[1]
@@ -725,7 +1051,24 @@ def scaled_lmi_max_eig(P, G, Bw, gamma):
 # --- the former entry points ----------------------------------------------------------------------------
 
 def run_error_model(controller, *, zero_initial_error=True, t1=T1, dt=DT, setup=None):
-    """Section V in the error model (kept for the tests and the benchmarks; prefer :func:`run`)."""
+    """Section V in the error model (kept for the tests and the benchmarks; prefer :func:`run`).
+
+    Parameters
+    ----------
+    controller : Design, controller or array_like (8, 8)
+    zero_initial_error : bool
+        Start at ``theta_d`` (zero error) instead of ``theta_init``.
+    t1 : float
+        End time, seconds.
+    dt : float
+        Output step, seconds.
+    setup : SectionV, optional
+        The setup; :func:`section_v` if None.
+
+    Returns
+    -------
+    Trajectory
+    """
     return run(controller, model="error", zero_initial_error=zero_initial_error, t_eval=time_grid(t1, dt))
 
 
@@ -734,6 +1077,22 @@ def run_robot_model(controller, *, zero_initial_error=False, t1=T1, dt=DT, setup
 
     Extra keyword arguments go to :func:`dqlib.simulation.simulate_robot` (``method``, ``rtol``, ...);
     prefer :func:`run`, which takes the fast path when it is installed.
+
+    Parameters
+    ----------
+    controller : Design, controller or array_like (8, 8)
+    zero_initial_error : bool
+        Start at ``theta_d`` (zero error) instead of ``theta_init``.
+    t1 : float
+        End time, seconds.
+    dt : float
+        Output step, seconds.
+    setup : SectionV, optional
+        The setup; :func:`section_v` if None.
+
+    Returns
+    -------
+    Trajectory
     """
     from .simulation import simulate_robot
 

@@ -161,6 +161,12 @@ except ImportError:
     def save_figure(fig, name):
         """Write ``fig`` to ``output_dir()/NAME.png`` (150 dpi) and ``NAME.pdf``, without changing metadata.
 
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+        name : str
+            File stem.
+
         Returns
         -------
         pathlib.Path
@@ -261,6 +267,8 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     x_d : array_like, shape (8,)
     omega : array_like, shape (T,) or (T, 1)
     time_scale : {"log", "linear"}
+    labels : sequence of str
+        Axis labels of the eight entries.
 
     Returns
     -------
