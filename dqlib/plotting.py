@@ -1,10 +1,19 @@
-"""Figure styles, the figures of Section V, and deterministic figure files.
+"""Every figure of the book: one figure factory, the paper's styles, the figure builders.
 
 The only module of :mod:`dqlib` that imports matplotlib; ``import dqlib`` does
-not load it.  Figures are written by :func:`save_figure` (re-exported from
-:mod:`dqlib.output`, the one writer) to ``<output_dir>/NAME.png`` and ``.pdf``,
-never into the committed ``figures/``; ``figures_dir`` is
-:func:`dqlib.output.output_dir`.
+not load it, and it never imports pyplot (no global state, no GUI backend).
+
+One helper for every figure: :func:`figure` creates it (sizes and margins from
+:data:`LAYOUTS`, in one place; fixed margins rather than a layout engine,
+which measures every tick label and costs more than the drawing), and
+:func:`show` writes it with :func:`save_figure` under the one naming scheme
+``NN-slug`` (``NN`` the page number, ``slug`` lowercase words joined by
+``-``) and returns the image for the drawing cell to display, so the book
+shows the figure through the cell's ``mystnb: figure`` metadata (caption and
+name for ``{numref}``), never a file from ``figures/``.
+
+Where files go is :mod:`dqlib.output`'s decision (``_build/outputs`` in the
+book); :func:`save_figure` and :func:`output_dir` are re-exported from it.
 
 The figure builders take plain arrays (times, poses, norms), not simulation
 objects, so any run can be drawn.  The gains of Section V are in the
@@ -13,16 +22,18 @@ thousands and the transient lasts milliseconds while the run lasts seconds:
 positive sample, which shows both at once.
 """
 
+import re
+from pathlib import Path
+
 import numpy as np
 
-from ._validation import as_array
-from .output import output_dir as figures_dir, save_figure  # noqa: F401  (re-exported, see dqlib.output)
+from ._validation import as_array, as_times
+from .output import output_dir, save_figure  # noqa: F401  (the one writer; re-exported for the book's pages)
 
-__all__ = ["STYLES", "COMPONENT_LABELS", "figures_dir", "save_figure", "plot_components",
-           "plot_position", "plot_error_norm", "plot_effort", "set_time_axis",
-           "transient_time_grid"]
+__all__ = ["STYLES", "COMPONENT_LABELS", "LAYOUTS", "FIGURE_NAME", "figure", "show", "save_figure", "output_dir",
+           "plot_components", "plot_position", "plot_error_norm", "plot_effort", "set_time_axis"]
 
-#: Line styles of the paper's captions (Figs. 1, 2 and 4).
+#: Line styles of the paper's captions (Figs. 1, 2 and 4), and of the book's own figures.
 STYLES = {
     "disturbance": {"color": "green", "linestyle": "--", "linewidth": 1.0},       # Fig. 1
     "desired": {"color": "red", "linestyle": "-.", "linewidth": 1.2},             # Fig. 1
@@ -31,11 +42,90 @@ STYLES = {
     "position_measured": {"color": "green", "linestyle": "-", "linewidth": 1.2},  # Fig. 2
     "corollary1": {"color": "black", "linestyle": "-", "linewidth": 1.2},         # Fig. 4
     "baseline": {"color": "lightgreen", "linestyle": "-", "linewidth": 1.5},      # Fig. 4, "light green"
+    "theorem1": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.2},
+    "theorem2": {"color": "tab:orange", "linestyle": "-", "linewidth": 1.2},
+    "theorem2_weighted": {"color": "tab:purple", "linestyle": "-", "linewidth": 1.2},
+    "error_model": {"color": "black", "linestyle": "-", "linewidth": 1.0},
+    "robot_model": {"color": "tab:blue", "linestyle": "--", "linewidth": 1.0},
+    "bound": {"color": "red", "linestyle": "-.", "linewidth": 1.0},
+    "paper_value": {"color": "gray", "linestyle": ":", "linewidth": 1.0},
+    "moved": {"color": "tab:red", "linestyle": "--", "linewidth": 1.0},
 }
 
 #: Names of the eight entries of ``vec x = [P(x) w, x, y, z, D(x) w, x, y, z]``.
 COMPONENT_LABELS = ("$\\mathcal{P}_w$", "$\\mathcal{P}_x$", "$\\mathcal{P}_y$", "$\\mathcal{P}_z$",
                     "$\\mathcal{D}_w$", "$\\mathcal{D}_x$", "$\\mathcal{D}_y$", "$\\mathcal{D}_z$")
+
+#: Figure sizes (inches) and margins, by kind.  Every figure of the book is one of these.
+LAYOUTS = {
+    "single": dict(figsize=(6.0, 3.8), left=0.15, right=0.97, bottom=0.14, top=0.95),
+    "square": dict(figsize=(5.5, 4.2), left=0.16, right=0.97, bottom=0.13, top=0.96),
+    "wide": dict(figsize=(8.4, 3.6), left=0.09, right=0.91, bottom=0.16, top=0.84, wspace=0.45),
+    "triple": dict(figsize=(11.0, 3.9), left=0.065, right=0.99, bottom=0.22, top=0.96, wspace=0.32),
+    "stacked": dict(figsize=(6.0, 4.8), left=0.14, right=0.97, bottom=0.11, top=0.97, hspace=0.1),
+    "components": dict(figsize=(8.0, 7.5), left=0.1, right=0.97, bottom=0.07, top=0.93, wspace=0.3,
+                       hspace=0.15),
+    "position": dict(figsize=(6.0, 5.5), left=0.14, right=0.95, bottom=0.1, top=0.95, hspace=0.15),
+}
+
+#: The naming scheme of figure files: the page number, then lowercase words joined by "-".
+FIGURE_NAME = re.compile(r"^[0-9]{2}-[a-z0-9]+(-[a-z0-9]+)*$")
+
+
+def figure(nrows=1, ncols=1, *, kind="single", sharex=False, sharey=False, **margins):
+    """A new figure (no pyplot) and its axes, sized and spaced by :data:`LAYOUTS`.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+    kind : str
+        A key of :data:`LAYOUTS`.
+    sharex, sharey : bool
+    **margins
+        Overrides of the layout's ``left``, ``right``, ``bottom``, ``top``,
+        ``wspace``, ``hspace`` (fractions of the figure).
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    axes : numpy.ndarray of Axes, shape (nrows, ncols)
+    """
+    from matplotlib.figure import Figure
+
+    if kind not in LAYOUTS:
+        raise ValueError(f"kind must be one of {sorted(LAYOUTS)}, got {kind!r}")
+    layout = dict(LAYOUTS[kind])
+    fig = Figure(figsize=layout.pop("figsize"))
+    layout.setdefault("wspace", 0.3)
+    layout.setdefault("hspace", 0.15)
+    layout.update(margins)
+    fig.subplots_adjust(**layout)
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=sharex, sharey=sharey)
+    return fig, axes
+
+
+def show(fig, name):
+    """Write ``fig`` (:func:`save_figure`) and return it as an image for the drawing cell to display.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    name : str
+        ``NN-slug`` (:data:`FIGURE_NAME`), e.g. ``"05-fig1-components"``.
+
+    Returns
+    -------
+    IPython.display.Image
+        The PNG written, so that the cell's output is the figure and its
+        ``mystnb: figure`` metadata can caption and number it.
+    """
+    if not isinstance(name, str) or not FIGURE_NAME.match(name):
+        raise ValueError(f"figure name must follow the scheme NN-slug (page number, lowercase words joined by "
+                         f"'-'), got {name!r}")
+    from IPython.display import Image
+
+    png = Path(save_figure(fig, name))
+    return Image(data=png.read_bytes(), format="png")
 
 
 def _as_1d(values, name):
@@ -47,10 +137,7 @@ def _as_1d(values, name):
 
 
 def _check_time(t):
-    t = _as_1d(t, "t")
-    if np.any(np.diff(t) <= 0):
-        raise ValueError("t must be strictly increasing")
-    return t
+    return as_times(t, "t")
 
 
 def _check_vector(value, name, size):
@@ -68,25 +155,6 @@ def _check_series(values, t, name, width=None):
         want = f"({t.size}, {width})" if width is not None else f"({t.size},) or ({t.size}, m)"
         raise ValueError(f"{name} must have shape {want}, got {values.shape}")
     return values
-
-
-def transient_time_grid(t1=10.0, *, first=1e-6, split=0.1, n_log=400, dt=0.01):
-    """Output times that resolve a millisecond transient and a run of seconds.
-
-    ``0``, then ``n_log`` log-spaced times from ``first`` to ``split``, then a
-    uniform step ``dt`` up to ``t1``: about ``n_log + (t1 - split)/dt`` samples
-    instead of the ``t1/first`` a uniform grid would need.
-
-    Returns
-    -------
-    numpy.ndarray
-    """
-    if not 0 < first < split < t1 or n_log < 2 or not 0 < dt <= t1 - split:
-        raise ValueError(f"need 0 < first < split < t1, n_log >= 2 and 0 < dt <= t1 - split; got "
-                         f"first={first}, split={split}, t1={t1}, n_log={n_log}, dt={dt}")
-    steps = int(round((t1 - split) / dt))
-    return np.concatenate([[0.0], np.geomspace(first, split, n_log), split + (t1 - split) *
-                           np.arange(1, steps + 1) / steps])
 
 
 def set_time_axis(ax, t, time_scale):
@@ -116,18 +184,6 @@ def set_time_axis(ax, t, time_scale):
     raise ValueError(f"time_scale must be 'linear' or 'log', got {time_scale!r}")
 
 
-def _new_figure(nrows, ncols, figsize, sharex=False, **margins):
-    from matplotlib.figure import Figure  # no pyplot: no global state, no GUI backend
-    # Fixed margins rather than a layout engine: constrained layout measures every tick
-    # label of every axis and costs more than the drawing itself.
-    fig = Figure(figsize=figsize)
-    adjust = dict(left=0.1, right=0.9, bottom=0.12, top=0.84, wspace=0.45, hspace=0.15)
-    adjust.update(margins)
-    fig.subplots_adjust(**adjust)
-    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=sharex)
-    return fig, axes
-
-
 def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABELS):
     """Fig. 1: the eight entries of ``vec x_m(t)`` with ``vec x_d`` and the disturbance.
 
@@ -145,6 +201,8 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     x_d : array_like, shape (8,)
     omega : array_like, shape (T,) or (T, 1)
     time_scale : {"log", "linear"}
+    labels : sequence of str
+        Axis labels of the eight entries.
 
     Returns
     -------
@@ -157,10 +215,11 @@ def plot_components(t, x, x_d, omega, *, time_scale="log", labels=COMPONENT_LABE
     scale = np.abs(omega).max()
     if scale == 0:
         raise ValueError("omega is identically zero")
-    fig, axes = _new_figure(4, 2, (8.0, 7.5), sharex=True, bottom=0.07, top=0.93, wspace=0.25)
+    fig, axes = figure(4, 2, kind="components", sharex=True)
     for i, ax in enumerate(axes.T.ravel()):   # primary part in the left column, dual part right
         keep = set_time_axis(ax, t, time_scale)
-        ax.label_outer(remove_inner_ticks=True)
+        if i not in (3, 7):                   # x tick labels on the bottom row only; y tick labels everywhere
+            ax.tick_params(labelbottom=False)
         ax.plot(t[keep], omega[keep] / scale, **STYLES["disturbance"],
                 label=f"disturbance $\\omega(t)/{scale:.3g}$")
         ax.axhline(x_d[i], **STYLES["desired"], label="desired $x_d$")
@@ -191,7 +250,7 @@ def plot_position(t, p, p_d, *, time_scale="log"):
     t = _check_time(t)
     p = _check_series(p, t, "p", 3)
     p_d = _check_vector(p_d, "p_d", 3)
-    fig, axes = _new_figure(3, 1, (6.0, 5.5), sharex=True, left=0.14, right=0.95, bottom=0.1, top=0.95)
+    fig, axes = figure(3, 1, kind="position", sharex=True)
     for i, (ax, name) in enumerate(zip(axes[:, 0], "xyz")):
         keep = set_time_axis(ax, t, time_scale)
         ax.axhline(p_d[i], **STYLES["position_reference"], label="reference")
@@ -223,7 +282,7 @@ def plot_error_norm(t, e_norm, omega, *, time_scales=("linear", "log")):
     t = _check_time(t)
     e_norm = _check_series(e_norm, t, "e_norm", 1)[:, 0]
     omega = _check_series(omega, t, "omega")
-    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.6), bottom=0.16)
+    fig, axes = figure(1, len(time_scales), kind="wide")
     for ax, scale in zip(axes[0], time_scales):
         keep = set_time_axis(ax, t, scale)
         ax.plot(t[keep], e_norm[keep], **STYLES["measured"], label="$\\|\\mathrm{vec}\\,e(t)\\|_2$")
@@ -261,7 +320,7 @@ def plot_effort(t, efforts, *, styles=("corollary1", "baseline"), time_scales=("
         raise ValueError(f"need one style per effort curve, got {len(efforts)} curves and "
                          f"{len(styles)} styles")
     curves = {label: _check_series(v, t, f"efforts[{label!r}]", 1)[:, 0] for label, v in efforts.items()}
-    fig, axes = _new_figure(1, len(time_scales), (4.2 * len(time_scales), 3.6), bottom=0.16)
+    fig, axes = figure(1, len(time_scales), kind="wide")
     for ax, scale in zip(axes[0], time_scales):
         keep = set_time_axis(ax, t, scale)
         # Light green first, underneath, so the black curve stays visible where they overlap.
