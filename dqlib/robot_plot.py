@@ -85,18 +85,13 @@ def link_points(robot, q):
     return np.array(points)
 
 
-def section_v_path(t_eval=None):
+def section_v_path():
     """The Section V run drawn by :func:`plot_section_v_robot`: Corollary 1 at the book's alpha.
 
-    The one place this module runs the experiment (the Comau from ``theta_init``
-    to ``x_d`` under ``omega = 1.1 cos 5t``), with the reference integrator
-    :func:`dqlib.simulate_robot`, as page 05 does.
-
-    Parameters
-    ----------
-    t_eval : array_like, shape (T,), optional
-        Output times; default :func:`dqlib.plotting.transient_time_grid` over
-        the paper's 10 s (log-spaced through the millisecond transient).
+    The run of Figs. 1-3, :func:`dqlib.experiment.corollary1_run` (the Comau
+    from ``theta_init`` to ``x_d`` under ``omega = 1.1 cos 5t``, output times
+    :func:`dqlib.experiment.transient_time_grid`), so this page draws the same
+    trajectory page 05 plots, computed once per kernel.
 
     Returns
     -------
@@ -104,16 +99,8 @@ def section_v_path(t_eval=None):
     run : Trajectory
     """
     from . import experiment
-    from .controllers import HInfController
-    from .designs import closed_form_gain
-    from .plotting import transient_time_grid
-    from .simulation import simulate_robot
 
-    setup = experiment.section_v()
-    t_eval = transient_time_grid(10.0) if t_eval is None else t_eval
-    controller = HInfController(closed_form_gain(setup.Bw, setup.gamma, experiment.ALPHA))
-    run = simulate_robot(setup.robot, controller, setup.q_init, setup.x_d, setup.B, setup.omega, t_eval)
-    return setup, run
+    return experiment.section_v(), experiment.corollary1_run()
 
 
 def plot_arm(ax, robot, q, *, style, label=None):

@@ -41,16 +41,6 @@ ALLOWED_GAPS = {
     "dqlib.simulation.simulate_error_model": {"atol", "rtol"},
     "dqlib.simulation.simulate_robot": {"max_step"},
     "dqlib.simulation.Trajectory": {"e", "omega", "x", ""},   # "t : ...;  e : ..." on one line: not numpydoc
-    # SECTV (dqlib/experiment.py, dqlib/plotting.py)
-    "dqlib.experiment.CosineDisturbance": {"amplitude", "frequency"},
-    "dqlib.experiment.CosineDisturbance.__call__": {"t"},
-    "dqlib.experiment.SectionV": {"B", "Bw", "disturbance_amplitude", "disturbance_frequency", "gamma", "omega",
-                                  "q_desired", "q_init", "robot", "x_d", "x_init"},
-    "dqlib.experiment.run_error_model": {"controller", "dt", "setup", "t1", "zero_initial_error"},
-    "dqlib.experiment.run_robot_model": {"controller", "dt", "setup", "t1", "zero_initial_error"},
-    "dqlib.experiment.time_grid": {"dt", "t1"},
-    "dqlib.plotting.plot_components": {"labels"},
-    "dqlib.plotting.transient_time_grid": {"dt", "first", "n_log", "split", "t1"},
 }
 
 
