@@ -120,7 +120,7 @@ def _stack(x, name, tail, N):
     """``x`` of shape ``tail`` (shared) or ``(N,) + tail`` (per run) -> (array, N or None)."""
     arr = as_array(x, name, ndim_min=0)
     if arr.shape == tail:
-        return arr, None
+        return arr, N
     if arr.ndim == len(tail) + 1 and arr.shape[1:] == tail:
         return arr, _count(N, arr.shape[0], name)
     shape = "(" + ", ".join(map(str, tail)) + ("," if len(tail) == 1 else "") + ")"
@@ -129,7 +129,8 @@ def _stack(x, name, tail, N):
 
 
 def _broadcast(arr, N, tail):
-    return np.ascontiguousarray(np.broadcast_to(arr, (N,) + tail), dtype=float)
+    # always a fresh, writable, C-contiguous float array: one numba specialisation of the kernels
+    return np.array(np.broadcast_to(arr, (N,) + tail), dtype=float, order="C", copy=True)
 
 
 def _models(robot, model_robot, N, base, name="model_robot"):
@@ -251,7 +252,7 @@ def _prepare(robot, controllers, q0, x_d, B, omega, *, base, injection, model_ro
     for r in range(N):
         T[r], K[r] = ctrls[r].law_matrices(x_d[r])
         Tinv[r] = hinf_T(x_d[r])
-    KT = np.ascontiguousarray(K @ T)
+    KT = np.array(K @ T, order="C", copy=True)
     return dict(N=N, n=n, m=m, q0=q0, x_d=x_d, dh_t=dh_t, model_t=model_t, mod_t=mod_t, dh_c=dh_c,
                 model_c=model_c, mod_c=mod_c, same=same, T=T, KT=KT, K=K, Tinv=Tinv, mode=mode, bvec=bvec,
                 freq=freq, amp=amp, controllers=ctrls)
@@ -276,7 +277,7 @@ def _check_times(t_eval):
     t = as_array(t_eval, "t_eval")
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
         raise ValueError("t_eval must be a strictly increasing 1-D array with at least 2 times")
-    return np.ascontiguousarray(t)
+    return np.array(t, dtype=float, order="C", copy=True)
 
 
 def _store_flags(store):
@@ -540,7 +541,7 @@ def _limits(limit, N, n):
     if arr.shape == (n,):
         return _broadcast(arr, N, (n,))
     if arr.shape == (N, n):
-        return np.ascontiguousarray(arr)
+        return np.array(arr, dtype=float, order="C", copy=True)
     raise ValueError(f"joint_speed_limit must be a scalar, ({n},) or (N, {n}) = ({N}, {n}), got {arr.shape}")
 
 
@@ -559,7 +560,7 @@ def _noise(encoder_noise, seed, N):
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ValueError(f"seed must be a non-negative int, got {seed!r}")
     seeds = np.random.SeedSequence(int(seed)).generate_state(N, dtype=np.uint64)
-    return np.ascontiguousarray(sigma), seeds
+    return np.array(sigma, dtype=float, order="C", copy=True), seeds
 
 
 def simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, joint_speed_limit=None,

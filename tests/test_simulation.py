@@ -53,7 +53,8 @@ def test_zero_initial_error_ratio_below_gamma_both_models(setup, corollary):
 
 def test_robot_model_converges_from_x_init(setup, corollary):
     for controller in (HInfController(corollary), BaselineController(2000.0)):
-        rob = run_robot_model(controller, t1=2.0)
+        rob = simulate_robot(setup.robot, controller, setup.q_init, setup.x_d, setup.B, setup.omega,
+                             time_grid(2.0, 1e-3))
         assert np.linalg.norm(rob.e[0]) > 0.5
         assert np.linalg.norm(rob.e[-1]) < 5e-3        # disturbance-driven residual only
         assert rob.theta_dot.shape == (rob.t.size, 6)

@@ -1,0 +1,274 @@
+"""The compiled closed loops (dqlib.closedloop) against the reference path and the linear error model."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dqlib import BaselineController, HInfController, closed_form_gain, noise_to_error_ratio, section_v
+from dqlib.closedloop import (simulate_robot_batch, simulate_robot_fast, simulate_sampled,
+                              simulate_sampled_batch)
+from dqlib.experiment import ALPHA, CosineDisturbance, time_grid
+from dqlib.simulation import simulate_robot
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def s():
+    return section_v()
+
+
+@pytest.fixture(scope="module")
+def ctrl(s):
+    return HInfController(closed_form_gain(s.Bw, s.gamma, ALPHA))
+
+
+def test_fast_path_matches_tight_radau_reference(s, ctrl):
+    """Section V from x_init (transient + disturbance): |q_fast - q_Radau(1e-12)| <= 1e-8 |q|."""
+    t = time_grid(3.0, 1e-3)
+    ref = simulate_robot(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, method="Radau", rtol=1e-12, atol=1e-14)
+    fast = simulate_robot_fast(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t)
+    scale = np.abs(ref.q).max()
+    assert np.abs(fast.q - ref.q).max() <= 1e-8 * scale
+    assert np.abs(fast.e - ref.e).max() <= 1e-8 * np.abs(ref.e).max()
+    assert np.abs(fast.theta_dot - ref.theta_dot).max() <= 1e-8 * np.abs(ref.theta_dot).max()
+    dist, dist_ref = fast.info["theta_dot_disturbance"], ref.info["theta_dot_disturbance"]
+    assert np.abs(dist - dist_ref).max() <= 1e-7 * np.abs(dist_ref).max()
+
+
+def test_fast_path_matches_reference_section_v_ratio(s, ctrl):
+    """The 10 s zero-initial-error run: the noise-to-error ratio of both paths agrees to 1e-6."""
+    t = time_grid(10.0, 1e-3)
+    ref = simulate_robot(s.robot, ctrl, s.q_desired, s.x_d, s.B, s.omega, t)
+    fast = simulate_robot_fast(s.robot, ctrl, s.q_desired, s.x_d, s.B, s.omega, t)
+    r_ref, r_fast = (noise_to_error_ratio(tr.t, tr.e, tr.omega) for tr in (ref, fast))
+    assert abs(r_fast - r_ref) <= 1e-6 * r_ref
+    assert np.abs(fast.q - ref.q).max() <= 2e-8
+
+
+def test_near_singularity(s, ctrl):
+    """Wrist almost stretched (q5 = 0.05 rad): both paths agree; exactly singular: a clear error."""
+    q0 = s.q_desired.copy()
+    q0[4] = 0.05
+    t = time_grid(1.0, 1e-3)
+    ref = simulate_robot(s.robot, ctrl, q0, s.x_d, s.B, s.omega, t, rtol=1e-11, atol=1e-13)
+    fast = simulate_robot_fast(s.robot, ctrl, q0, s.x_d, s.B, s.omega, t, rtol=1e-11, atol=1e-13)
+    assert np.abs(fast.q - ref.q).max() <= 1e-8
+    q0[4] = 0.0
+    for fn in (simulate_robot, simulate_robot_fast):
+        with pytest.raises(ValueError, match="q0.*singular"):
+            fn(s.robot, ctrl, q0, s.x_d, s.B, s.omega, t)
+
+
+@pytest.mark.parametrize("injection", ["J+B", "N+Bw", "twist-base", "twist-tool", "joint"])
+def test_injections_match_reference(s, ctrl, injection):
+    B = {"twist-base": np.array([0, 0.3, 0, 0.1, 0, 0.02, 0.05, 0.0]),
+         "twist-tool": np.array([0, 0.3, 0, 0.1, 0, 0.02, 0.05, 0.0]),
+         "joint": np.full(6, 0.1)}.get(injection, s.B)
+    t = time_grid(1.0, 1e-3)
+    for c in (ctrl, BaselineController(500.0)):
+        ref = simulate_robot(s.robot, c, s.q_init, s.x_d, B, s.omega, t, injection=injection,
+                             rtol=1e-11, atol=1e-13)
+        fast = simulate_robot_fast(s.robot, c, s.q_init, s.x_d, B, s.omega, t, injection=injection,
+                                   rtol=1e-11, atol=1e-13)
+        assert np.abs(fast.q - ref.q).max() <= 1e-8
+        d, dr = fast.info["theta_dot_disturbance"], ref.info["theta_dot_disturbance"]
+        assert np.abs(d - dr).max() <= 1e-7 * max(np.abs(dr).max(), 1e-12)
+
+
+def test_batch_of_random_targets_matches_reference(s, ctrl):
+    rng = np.random.default_rng(13)
+    N = 4
+    q_target = s.q_desired + rng.uniform(-0.3, 0.3, (N, 6))
+    x_d = s.robot.fkm(q_target)
+    q0 = q_target + rng.uniform(-0.2, 0.2, (N, 6))
+    t = time_grid(1.0, 1e-2)
+    omegas = [CosineDisturbance(a, 5.0) for a in rng.uniform(0.5, 1.5, N)]
+    gains = np.stack([ctrl.K * f for f in rng.uniform(0.5, 1.5, N)])
+    batch = simulate_robot_batch(s.robot, gains, q0, x_d, s.B, omegas, t, rtol=1e-11, atol=1e-13)
+    for i in range(N):
+        ref = simulate_robot(s.robot, gains[i], q0[i], x_d[i], s.B, omegas[i], t, rtol=1e-11, atol=1e-13)
+        assert np.abs(batch.q[i] - ref.q).max() <= 1e-8
+        assert np.allclose(batch.omega[i], ref.omega, rtol=1e-14, atol=1e-14)
+    one = simulate_robot_fast(s.robot, gains[1], q0[1], x_d[1], s.B, omegas[1], t, rtol=1e-11, atol=1e-13)
+    assert np.array_equal(one.q, batch.q[1])          # the same compiled run
+
+
+def test_batch_base_frames_and_model_robot(s, ctrl):
+    """A moved base as data equals a robot built with that base; a model_robot equal to the robot changes nothing."""
+    from dqlib import SerialManipulator, normalize
+
+    base = normalize(np.array([0.9, 0.1, 0.2, 0.3, 0.05, -0.02, 0.1, 0.0]))
+    moved = SerialManipulator(np.vstack([s.robot.theta, s.robot.d, s.robot.a, s.robot.alpha]),
+                              convention=s.robot.convention, base=base, effector=s.robot.effector)
+    x_d = moved.fkm(s.q_desired)
+    t = time_grid(0.5, 1e-2)
+    b = simulate_robot_batch(s.robot, ctrl, s.q_init, x_d, s.B, s.omega, t, base=base[None, :])
+    ref = simulate_robot_fast(moved, ctrl, s.q_init, x_d, s.B, s.omega, t)
+    assert np.array_equal(b.q[0], ref.q)
+    m = simulate_robot_batch(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, model_robot=[s.robot])
+    plain = simulate_robot_fast(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t)
+    assert np.allclose(m.q[0], plain.q, rtol=0, atol=1e-12)
+
+
+_THREADS_SCRIPT = textwrap.dedent("""
+    import sys, numpy as np
+    from dqlib import HInfController, closed_form_gain, section_v
+    from dqlib.closedloop import simulate_robot_batch, simulate_sampled_batch
+    from dqlib.experiment import ALPHA, time_grid
+    s = section_v(); c = HInfController(closed_form_gain(s.Bw, s.gamma, ALPHA))
+    rng = np.random.default_rng(1)
+    q0 = s.q_desired + rng.uniform(-0.2, 0.2, (6, 6))
+    out = {}
+    for th in (1, 2):
+        b = simulate_robot_batch(s.robot, c, q0, s.x_d, s.B, s.omega, time_grid(0.5, 1e-2), threads=th)
+        d = simulate_sampled_batch(s.robot, c, q0, s.x_d, s.B, s.omega, h=1e-3, t1=0.5, encoder_noise=1e-4,
+                                   seed=3, threads=th)
+        out[th] = (b.q, d.q, b.info["threads"])
+    assert out[2][2] == 2, out[2][2]
+    assert np.array_equal(out[1][0], out[2][0]) and np.array_equal(out[1][1], out[2][1])
+    print("identical")
+""")
+
+
+def test_results_do_not_depend_on_the_thread_count():
+    env = dict(os.environ, NUMBA_NUM_THREADS="2", PYTHONPATH=str(ROOT))
+    res = subprocess.run([sys.executable, "-c", _THREADS_SCRIPT], env=env, capture_output=True, text=True,
+                         timeout=1200)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "identical" in res.stdout
+
+
+def test_discrete_loop_converges_to_the_continuous_loop(s, ctrl):
+    """Euler at period h is first order: the gap to the continuous loop halves with h."""
+    q0 = s.q_desired + 0.01
+    gaps = []
+    for h in (4e-5, 2e-5):
+        d = simulate_sampled(s.robot, ctrl, q0, s.x_d, s.B, s.omega, h=h, t1=0.5)
+        k = int(round(1e-3 / h))
+        f = simulate_robot_fast(s.robot, ctrl, q0, s.x_d, s.B, s.omega, d.t[::k], rtol=1e-10, atol=1e-12)
+        gaps.append(np.abs(d.q[::k] - f.q).max())
+    assert gaps[1] < 1e-4
+    assert 1.8 < gaps[0] / gaps[1] < 2.2
+
+
+def test_discrete_loop_near_the_target_is_the_linear_error_model(s, ctrl):
+    """Small error, no disturbance, injection-free: e_{k+1} = (I - h N N^+ K) e_k to first order in e."""
+    J = s.robot.pose_jacobian(s.q_desired)
+    T, K = ctrl.law_matrices(s.x_d)
+    N = T @ J
+    q0 = s.q_desired + 1e-7 * np.arange(1, 7)
+    h = 2e-4
+    d = simulate_sampled(s.robot, ctrl, q0, s.x_d, s.B, None, h=h, t1=20 * h)
+    A = np.eye(8) - h * N @ np.linalg.pinv(N) @ K
+    e = d.e[0].copy()
+    for k in range(1, 21):
+        e = A @ e
+        assert np.allclose(d.e[k], e, rtol=0, atol=1e-5 * np.abs(d.e[0]).max())
+
+
+def _diverges(s, ctrl, h, steps=4000):
+    q0 = s.q_desired + 1e-6
+    d = simulate_sampled(s.robot, ctrl, q0, s.x_d, s.B, None, h=h, t1=steps * h)
+    return d.info["diverged"] or np.abs(d.e[-1]).max() > np.abs(d.e[0]).max()
+
+
+def test_stability_limit_on_h_matches_the_linearised_arm(s, ctrl):
+    """The arm's discrete loop is stable iff h < 2 / lambda_max(N^+ K N) at theta_d (to 1 %); the error
+    model's limit 2 / lambda_max(K) is smaller (the arm's six joints do not excite K's largest modes)."""
+    J = s.robot.pose_jacobian(s.q_desired)
+    T, K = ctrl.law_matrices(s.x_d)
+    N = T @ J
+    h_star = 2.0 / np.linalg.eigvals(np.linalg.pinv(N) @ K @ N).real.max()
+    assert not _diverges(s, ctrl, 0.99 * h_star)
+    assert _diverges(s, ctrl, 1.01 * h_star)
+    assert 2.0 / np.linalg.eigvals(K).real.max() < h_star
+
+
+def test_authors_2013_per_call_update_is_h_equal_one(s, ctrl):
+    """theta <- theta + N^+ K e per call (the 2013 C++ code): h = 1; at gamma = 0.002 it blows up at once."""
+    q0 = s.q_desired + 1e-3
+    d = simulate_sampled(s.robot, ctrl, q0, s.x_d, s.B, None, h=1.0, t1=3.0)
+    x, J = s.robot.fkm_and_jacobian(q0)
+    T, K = ctrl.law_matrices(s.x_d)
+    step = np.linalg.pinv(T @ J) @ K @ T @ (s.x_d - x)
+    assert np.allclose(d.q[1], q0 + step, rtol=1e-9)
+    assert np.abs(d.e[2]).max() > 10 * np.abs(d.e[0]).max() or d.info["diverged"]
+
+
+def test_sampled_delay_saturation_noise(s, ctrl):
+    lim = np.full(6, 2.0)
+    d = simulate_sampled(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=0.2, delay=2, hold="zoh",
+                         joint_speed_limit=lim)
+    assert np.all(np.abs(d.theta_dot) <= lim + 1e-15)
+    assert np.all(d.theta_dot[:2] == 0)           # nothing has arrived during the first two periods
+    a = simulate_sampled(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=0.2, encoder_noise=1e-4, seed=5)
+    b = simulate_sampled(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=0.2, encoder_noise=1e-4, seed=5)
+    c = simulate_sampled(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=0.2, encoder_noise=1e-4, seed=6)
+    assert np.array_equal(a.q, b.q) and not np.array_equal(a.q, c.q)
+
+
+def test_sampled_zoh_with_joint_disturbance_is_exact_in_the_open_loop(s):
+    """K -> 0, joint injection: theta(t) = theta0 + b sin(w t) / w, integrated by the hold's RK4 substeps."""
+    c = HInfController(1e-12 * np.eye(8))
+    b = np.full(6, 0.1)
+    d = simulate_sampled(s.robot, c, s.q_init, s.x_d, b, s.omega, h=1e-2, t1=1.0, hold="zoh", injection="joint",
+                         substeps=8)
+    exact = s.q_init + np.outer(1.1 * np.sin(5.0 * d.t) / 5.0, b)
+    assert np.allclose(d.q, exact, rtol=0, atol=1e-9)
+
+
+def test_bad_inputs(s, ctrl):
+    t = time_grid(0.1, 1e-2)
+    R, q, x, B, w = s.robot, s.q_init, s.x_d, s.B, s.omega
+    with pytest.raises(ValueError, match="injection"):
+        simulate_robot_fast(R, ctrl, q, x, B, w, t, injection="J+")
+    with pytest.raises(ValueError, match="injection"):
+        simulate_robot(R, ctrl, q, x, B, w, t, injection="tool")
+    with pytest.raises(ValueError, match="q0"):
+        simulate_robot_fast(R, ctrl, np.zeros(5), x, B, w, t)
+    with pytest.raises(ValueError, match="q0"):
+        simulate_robot_fast(R, ctrl, np.full(6, np.nan), x, B, w, t)
+    with pytest.raises(ValueError, match="x_d"):
+        simulate_robot_batch(R, ctrl, q, 2 * x, B, w, t)
+    with pytest.raises(ValueError, match="q0.*controllers|controllers.*q0|stacks"):
+        simulate_robot_batch(R, [ctrl] * 3, np.tile(q, (2, 1)), x, B, w, t)
+    with pytest.raises(ValueError, match="t_eval"):
+        simulate_robot_batch(R, ctrl, q, x, B, w, t[::-1])
+    with pytest.raises(ValueError, match="B"):
+        simulate_robot_fast(R, ctrl, q, x, np.ones(6), w, t)
+    with pytest.raises(ValueError, match="pure dual quaternions"):
+        simulate_robot_fast(R, ctrl, q, x, np.ones(8), w, t, injection="twist-base")
+    with pytest.raises(TypeError, match="omega"):
+        simulate_robot_fast(R, ctrl, q, x, B, lambda ti: np.ones(1), t)
+    with pytest.raises(TypeError, match="Design|gain"):
+        simulate_robot_fast(R, 3.0, q, x, B, w, t)
+    with pytest.raises(ValueError, match="rtol"):
+        simulate_robot_fast(R, ctrl, q, x, B, w, t, rtol=0.0)
+    with pytest.raises(ValueError, match="threads"):
+        simulate_robot_batch(R, ctrl, q, x, B, w, t, threads=0)
+    with pytest.raises(ValueError, match="Rodas4P2 integrator failed.*tolerances"):
+        simulate_robot_fast(R, ctrl, q, x, B, w, t, max_steps=3)
+    kw = dict(h=1e-3, t1=0.01)
+    for bad, match in (({"h": 0.0}, "h must"), ({"h": -1e-3}, "h must"), ({"t1": np.inf}, "t1"),
+                       ({"h": 3e-3, "t1": 0.01}, "whole number of periods"), ({"delay": -1}, "delay"),
+                       ({"delay": 1.5}, "delay"), ({"joint_speed_limit": 0.0}, "joint_speed_limit"),
+                       ({"joint_speed_limit": -np.ones(6)}, "joint_speed_limit"),
+                       ({"encoder_noise": np.nan}, "encoder_noise"), ({"encoder_noise": -1.0}, "encoder_noise"),
+                       ({"encoder_noise": 1e-3}, "seed"), ({"hold": "foh"}, "hold")):
+        with pytest.raises(ValueError, match=match):
+            simulate_sampled(R, ctrl, q, x, B, w, **{**kw, **bad})
+
+
+def test_reference_path_errors_name_the_culprit(s, ctrl):
+    t = time_grid(0.05, 1e-2)
+    for bad in (lambda ti: None, lambda ti: np.array([np.nan]), lambda ti: np.ones(3)):
+        with pytest.raises(ValueError, match="omega"):
+            simulate_robot(s.robot, ctrl, s.q_init, s.x_d, s.B, bad, t)
+    with pytest.raises(ValueError, match="integrator LSODA failed.*tolerances"):
+        simulate_robot(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, max_step=1e-300)
