@@ -328,6 +328,62 @@ def print_table(results):
         print(f"  {name}: {value}")
 
 
+def closed_loop(repeat, runs=1000, threads=2):
+    """Closed-loop rows (issue 13): the 10 s Section V run from x_init, 1 ms output grid, per run.
+
+    today's ``simulate_robot`` (LSODA, Python RHS), ``simulate_robot_fast`` (compiled Rodas4P2),
+    ``simulate_robot_batch`` per run (``runs`` random initial angles, 10 ms output grid, ``threads``
+    threads), the sampled loop (h = 1 ms, Euler), each the median of ``repeat`` runs (batch: of 3),
+    and the agreement of the paths with Radau at rtol 1e-12 in the same run.
+    """
+    import numba
+
+    from dqlib import HInfController, closed_form_gain
+    from dqlib.closedloop import simulate_robot_batch, simulate_robot_fast, simulate_sampled
+    from dqlib.experiment import ALPHA, section_v, time_grid
+    from dqlib.simulation import simulate_robot
+
+    s = section_v()
+    c = HInfController(closed_form_gain(s.Bw, s.gamma, ALPHA))
+    t = time_grid(10.0, 1e-3)
+    args = (s.robot, c, s.q_init, s.x_d, s.B, s.omega, t)
+
+    def med(fn, k):
+        fn()
+        out = []
+        for _ in range(k):
+            start = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - start)
+        return statistics.median(out)
+
+    rows = {"simulate_robot (LSODA, today)": med(lambda: simulate_robot(*args), max(3, repeat // 3)),
+            "simulate_robot_fast (Rodas4P2, numba)": med(lambda: simulate_robot_fast(*args), repeat),
+            "simulate_sampled (h = 1 ms, Euler)": med(
+                lambda: simulate_sampled(s.robot, c, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=10.0), repeat)}
+    rng = np.random.default_rng(SEED)
+    q0 = s.q_desired + rng.uniform(-0.3, 0.3, (runs, 6))
+    tb = time_grid(10.0, 1e-2)
+    threads = min(threads, numba.config.NUMBA_NUM_THREADS)
+    batch = lambda: simulate_robot_batch(s.robot, c, q0, s.x_d, s.B, s.omega, tb, threads=threads,
+                                         store=("e", "theta_dot"))
+    total = med(batch, 3)
+    rows[f"simulate_robot_batch per run ({runs} runs, {threads} threads)"] = total / runs
+    ref = simulate_robot(*args, method="Radau", rtol=1e-12, atol=1e-14)
+    old = simulate_robot(*args)
+    fast = simulate_robot_fast(*args)
+    scale = float(np.abs(ref.q).max())
+    agreement = {"simulate_robot vs Radau 1e-12: max |dq| / max |q|": float(np.abs(old.q - ref.q).max()) / scale,
+                 "simulate_robot_fast vs Radau 1e-12: max |dq| / max |q|": float(np.abs(fast.q - ref.q).max()) / scale,
+                 "simulate_robot_fast vs Radau 1e-12: max |de| / max |e|":
+                     float(np.abs(fast.e - ref.e).max() / np.abs(ref.e).max())}
+    old_t = rows["simulate_robot (LSODA, today)"]
+    return {"times_s": rows, "speedups_vs_simulate_robot": {k: old_t / v for k, v in rows.items()},
+            "batch_total_s": total, "batch_runs": runs, "threads": threads, "agreement": agreement,
+            "fast_steps": int(fast.info["steps"]), "fast_nfev": int(fast.info["nfev"]),
+            "load_average_1min": round(os.getloadavg()[0], 2)}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--notebooks", action="store_true",
@@ -336,8 +392,16 @@ def main(argv=None):
     parser.add_argument("--project-python", default=str(ROOT / ".venv" / "bin" / "python"),
                         help="interpreter of the project's environment, for --notebooks")
     parser.add_argument("--output", default=str(RESULTS))
+    parser.add_argument("--closed-loop-only", action="store_true",
+                        help="time only the closed-loop rows and keep the other rows of the results file")
     args = parser.parse_args(argv)
     repeat = 3 if args.quick else 15
+    if args.closed_loop_only:
+        results = json.loads(Path(args.output).read_text()) if Path(args.output).exists() else {}
+        results["closed_loop"] = closed_loop(repeat)
+        print(json.dumps(results["closed_loop"], indent=1))
+        Path(args.output).write_text(json.dumps(results, indent=1, sort_keys=False) + "\n")
+        return
 
     available = {pkg for pkg in ("dqrobotics", "pytransform3d", "roboticstoolbox-python") if version(pkg)}
     results = {"machine": machine(), "batch": BATCH, "repeat": repeat, "times_s": {}, "extra_times_s": {},
@@ -374,6 +438,8 @@ def main(argv=None):
         if "project" in previous:
             results["project"] = previous["project"]
             results["project_note"] = "kept from an earlier run with --notebooks"
+    results["closed_loop"] = closed_loop(repeat)
+    print(json.dumps(results["closed_loop"], indent=1))
     print_table(results)
     Path(args.output).write_text(json.dumps(results, indent=1, sort_keys=False) + "\n")
     print(f"\nwrote {Path(args.output).relative_to(ROOT) if Path(args.output).is_relative_to(ROOT) else args.output}")

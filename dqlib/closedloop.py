@@ -327,10 +327,10 @@ _STATUS = {_lk.MAX_STEPS: "the step limit max_steps was reached",
            _lk.NOT_FINITE: "the state or the right-hand side became non-finite (NaN or inf)"}
 
 
-def _integrator_error(runs, stats, rtol, atol):
+def _integrator_error(runs, stats, rtol, atol, method):
     r = runs[0]
     return ValueError(
-        f"the Rodas4 integrator failed in run(s) {list(runs[:10])}{' ...' if len(runs) > 10 else ''}: "
+        f"the {method} integrator failed in run(s) {list(runs[:10])}{' ...' if len(runs) > 10 else ''}: "
         f"{_STATUS.get(int(stats[r, 0]), 'unknown status')} at t = {stats[r, 6]:.6g}; try looser tolerances "
         f"(rtol={rtol:g}, atol={atol:g}), a larger max_steps, or check for a singular configuration on the way")
 
@@ -389,7 +389,7 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
                      int(max_steps), jac_mode, Q, X, E, TD, DW, flags, _method(method))
     wall = time.perf_counter() - start
     if st[0] != _lk.OK:
-        raise _integrator_error([0], np.array([st]), rtol, atol)
+        raise _integrator_error([0], np.array([st]), rtol, atol, method)
     info = {"method": f"{method} (numba)", "jacobian": jacobian, "rtol": rtol, "atol": atol, "steps": st[1],
             "rejected": st[2], "nfev": st[3], "njev": st[4], "svd_fallbacks": st[5], "wall_time": wall,
             "theta_dot_disturbance": DW, "controller": getattr(P["controllers"][0], "name", None),
@@ -495,7 +495,7 @@ def simulate_robot_batch(robot, controllers, q0, x_d, B, omega, t_eval, *, base=
         wall = time.perf_counter() - start
     failed = np.flatnonzero(stats[:, 0] != _lk.OK)
     if failed.size and on_failure == "raise":
-        raise _integrator_error(failed, stats, rtol, atol)
+        raise _integrator_error(failed, stats, rtol, atol, method)
     for a in (Q, X, E, TD, DW):
         if a.shape[0] == N:
             a[failed] = np.nan

@@ -208,6 +208,8 @@ def as_controller(obj):
 
     Raises
     ------
+    ValueError
+        For an array that is not ``(8, 8)``.
     TypeError
         For anything else (e.g. a scalar: use ``BaselineController(k)``).
     """
@@ -216,9 +218,6 @@ def as_controller(obj):
     if hasattr(obj, "K"):
         return HInfController(obj)
     if isinstance(obj, (np.ndarray, list, tuple)):
-        arr = np.asarray(obj)
-        if arr.shape == (8, 8):
-            return HInfController(arr)
-        raise TypeError(f"a gain matrix must have shape (8, 8), got {arr.shape}")
+        return HInfController(obj)       # ValueError naming K unless (8, 8)
     raise TypeError(f"expected a KinematicController, a Design or an (8, 8) gain, got {type(obj).__name__} "
                     "(for the baseline [11] with gain k, pass BaselineController(k))")

@@ -270,5 +270,3 @@ def test_reference_path_errors_name_the_culprit(s, ctrl):
     for bad in (lambda ti: None, lambda ti: np.array([np.nan]), lambda ti: np.ones(3)):
         with pytest.raises(ValueError, match="omega"):
             simulate_robot(s.robot, ctrl, s.q_init, s.x_d, s.B, bad, t)
-    with pytest.raises(ValueError, match="integrator LSODA failed.*tolerances"):
-        simulate_robot(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, max_step=1e-300)

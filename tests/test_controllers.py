@@ -73,7 +73,7 @@ def test_as_controller_is_the_one_decision(setup):
     assert np.array_equal(as_controller(d.K).K, d.K)
     with pytest.raises(TypeError, match="BaselineController"):
         as_controller(5.0)
-    with pytest.raises(TypeError, match="8, 8"):
+    with pytest.raises(ValueError, match="K must have shape"):
         as_controller(np.eye(7))
     # every helper reads controllers the same way: the error model of the baseline is k I
     t = np.linspace(0, 0.1, 11)
