@@ -210,7 +210,11 @@ def _disturbance_velocity(injection, x, J, x_d, b):
     if injection == "joint":
         return np.array(b, dtype=float)
     A, v = _injection_matrices(injection, x, J, x_d, b)
-    return (np.linalg.pinv(A) @ v[..., None])[..., 0]
+    At = np.swapaxes(A, -1, -2)
+    try:   # A^+ v by the normal equations (A has full column rank away from singularities)
+        return np.linalg.solve(At @ A, (At @ v[..., None]))[..., 0]
+    except np.linalg.LinAlgError:
+        return (np.linalg.pinv(A) @ v[..., None])[..., 0]
 
 
 def simulate_robot(robot, controller, q0, x_d, B, omega, t_eval, *, injection="J+B", model_robot=None,
