@@ -13,14 +13,15 @@ the eigendecomposition of ``K`` (the designs' ``K`` are similar to symmetric
 positive definite matrices, so diagonalisable with real eigenvalues); for any
 other ``omega`` scipy's Radau with the exact Jacobian ``-K``.
 
-*Robot model*: the joint angles are integrated, ``x_m = fkm(theta)``, the
-command ``theta'_c = controller(x_m, J, x_d)`` uses the real ``N^+`` (or
-``J^+``), and the disturbance enters as the joint velocity ``J^+ B omega(t)``:
-the part of ``B omega`` in eq. (3) that a six-joint arm can realise (all of
-``B omega`` is projected, through ``J^+``, onto the six-dimensional joint
-space; ``J J^+ B omega`` is what reaches ``x_m``).  Integrated with scipy's
-``solve_ivp`` (LSODA by default) with the dominant part of the Jacobian
-(``-N^+ K N``) supplied analytically.
+*Robot model* (the reference path; :mod:`dqlib.closedloop` has the compiled one):
+the joint angles are integrated, ``x_m = fkm(theta)``, the command
+``theta'_c = controller(x_m, J, x_d)`` uses the real ``N^+`` (or ``J^+``; the
+compiled law of :mod:`dqlib._control_kernels`), and by default the
+disturbance enters as the joint velocity ``J^+ B omega(t)``: the part of
+``B omega`` in eq. (3) that a six-joint arm can realise (``injection=``
+offers the other choices, see :mod:`dqlib.closedloop`).  Integrated with
+scipy's ``solve_ivp`` (LSODA by default) with the dominant part of the
+Jacobian (``-N^+ K N``) supplied analytically.
 """
 
 from dataclasses import dataclass, field
