@@ -13,14 +13,15 @@ the eigendecomposition of ``K`` (the designs' ``K`` are similar to symmetric
 positive definite matrices, so diagonalisable with real eigenvalues); for any
 other ``omega`` scipy's Radau with the exact Jacobian ``-K``.
 
-*Robot model*: the joint angles are integrated, ``x_m = fkm(theta)``, the
-command ``theta'_c = controller(x_m, J, x_d)`` uses the real ``N^+`` (or
-``J^+``), and the disturbance enters as the joint velocity ``J^+ B omega(t)``:
-the part of ``B omega`` in eq. (3) that a six-joint arm can realise (all of
-``B omega`` is projected, through ``J^+``, onto the six-dimensional joint
-space; ``J J^+ B omega`` is what reaches ``x_m``).  Integrated with scipy's
-``solve_ivp`` (LSODA by default) with the dominant part of the Jacobian
-(``-N^+ K N``) supplied analytically.
+*Robot model* (the reference path; :mod:`dqlib.closedloop` has the compiled one):
+the joint angles are integrated, ``x_m = fkm(theta)``, the command
+``theta'_c = controller(x_m, J, x_d)`` uses the real ``N^+`` (or ``J^+``; the
+compiled law of :mod:`dqlib._control_kernels`), and by default the
+disturbance enters as the joint velocity ``J^+ B omega(t)``: the part of
+``B omega`` in eq. (3) that a six-joint arm can realise (``injection=``
+offers the other choices, see :mod:`dqlib.closedloop`).  Integrated with
+scipy's ``solve_ivp`` (LSODA by default) with the dominant part of the
+Jacobian (``-N^+ K N``) supplied analytically.
 """
 
 from dataclasses import dataclass, field
@@ -210,7 +211,11 @@ def _disturbance_velocity(injection, x, J, x_d, b):
     if injection == "joint":
         return np.array(b, dtype=float)
     A, v = _injection_matrices(injection, x, J, x_d, b)
-    return (np.linalg.pinv(A) @ v[..., None])[..., 0]
+    At = np.swapaxes(A, -1, -2)
+    try:   # A^+ v by the normal equations (A has full column rank away from singularities)
+        return np.linalg.solve(At @ A, (At @ v[..., None]))[..., 0]
+    except np.linalg.LinAlgError:
+        return (np.linalg.pinv(A) @ v[..., None])[..., 0]
 
 
 def simulate_robot(robot, controller, q0, x_d, B, omega, t_eval, *, injection="J+B", model_robot=None,
