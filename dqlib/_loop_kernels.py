@@ -102,16 +102,28 @@ def _workspace(n):
 
 
 @njit(cache=True)
+def _finite(v):
+    for k in range(v.shape[0]):
+        if not math.isfinite(v[k]):
+            return False
+    return True
+
+
+@njit(cache=True)
 def _chains(q_true, q_meas, p, w, same_q):
-    """Evaluate the true arm at ``q_true`` and the controller's model at ``q_meas`` (``same_q``: the same)."""
+    """Evaluate the true arm at ``q_true`` and the controller's model at ``q_meas`` (``same_q``: the same).
+
+    Returns whether both poses are finite (the chain kernel itself does not check: a step that
+    overflowed is rejected by the integrator through this flag).
+    """
     frames, tmp, x_t, J_t, x_c, J_c = w[0], w[1], w[2], w[3], w[4], w[5]
-    ok = _chain(q_true, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
+    _chain(q_true, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
     if p[6] and same_q:
         x_c[:] = x_t
         J_c[:, :] = J_t
     else:
-        ok = _chain(q_meas, p[3], p[4], p[5], frames, tmp, x_c, J_c, True) and ok
-    return ok
+        _chain(q_meas, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+    return _finite(x_t) and _finite(x_c)
 
 
 @njit(cache=True)
