@@ -24,6 +24,9 @@ parts:
     chapters:
       - file: book/08_assumptions
       - file: book/09_beyond
+  - caption: From the paper to the robot
+    chapters:
+      - file: book/13_sampling
   - caption: Reproduction report and errata
     chapters:
       - file: book/10_report

@@ -65,6 +65,9 @@ __all__ = [
 #: this is also the gain that minimises the sampled loop's H-infinity norm).
 CRITERIA = {"stability": 2.0, "non-oscillating": 1.0}
 
+#: A sampled error beyond this size counts as diverged: the run stops and the rest of ``e`` is ``inf``.
+_DIVERGED = 1e100
+
 
 # --- input checks ---------------------------------------------------------------------------
 
@@ -221,7 +224,8 @@ def simulate_sampled_error(K, Bw, omega, *, h, t1, e0=None, delay=0, hold="euler
     t : numpy.ndarray, shape (T,)
         Sample times ``0, h, ..., T h``.
     e : numpy.ndarray, shape (T, n)
-        The error at the sample times.
+        The error at the sample times; ``inf`` from the first sample at which
+        an unstable run exceeds ``1e100`` on.
     w : numpy.ndarray, shape (T, m)
         ``omega(t_k)``.
 
@@ -262,6 +266,9 @@ def simulate_sampled_error(K, Bw, omega, *, h, t1, e0=None, delay=0, hold="euler
     for k in range(steps):
         past = e[k - d] if k >= d else e0
         e[k + 1] = e[k] - hK @ past - drive[k]
+        if not np.abs(e[k + 1]).max() < _DIVERGED:
+            e[k + 1:] = np.inf            # an unstable run is stopped before it overflows
+            break
     return t, e, w
 
 
@@ -508,13 +515,44 @@ def attainable_gamma(Bw, h, criterion="stability"):
     return float(out) if out.ndim == 0 else out
 
 
+def _modal(K, Bw):
+    """``(lam, V, c)`` with ``K = V diag(lam) V^-1`` and ``c = V^-1 B_w``, or None if ``V`` is ill conditioned."""
+    lam, V = np.linalg.eig(K)
+    if np.linalg.cond(V) > 1e8:
+        return None
+    return lam, V, np.linalg.solve(V, Bw.astype(complex))
+
+
+def _peak(values_of, grid):
+    """Largest value of ``values_of`` (vectorised over a 1-D grid), refined by golden-section search."""
+    values = values_of(grid)
+    i = int(np.argmax(values))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    g = 0.5 * (math.sqrt(5) - 1)
+    for _ in range(60):
+        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+        va, vb = values_of(np.array([a, b]))
+        if va > vb:
+            hi = b
+        else:
+            lo = a
+    return max(float(values.max()), float(values_of(np.array([0.5 * (lo + hi)]))[0]))
+
+
+def _norms(V, c, diag):
+    """``||V diag(d) c||_2`` (largest singular value) for each row ``d`` of ``diag`` (F, n)."""
+    M = V[None, :, :] @ (diag[:, :, None] * c[None, :, :])
+    if M.shape[2] == 1:
+        return np.linalg.norm(M[:, :, 0], axis=1)
+    return np.linalg.svd(M, compute_uv=False)[:, 0]
+
+
 def discrete_hinf_norm(K, Bw, h, *, delay=0, n_freq=4000):
     """H-infinity norm of the sampled loop ``omega_k -> e_k`` (Euler, delay ``d``), on the unit circle.
 
-    ``G(z) = -h (z^{d+1} I - z^d I + h K)^-1 z^d B_w``, evaluated at ``n_freq``
-    log-spaced frequencies from ``1e-6`` to ``pi`` (Nyquist) plus both ends;
-    the peak is refined by a golden-section search.  Returns ``inf`` for an
-    unstable loop.
+    ``G(z) = -h (z^{d+1} I - z^d I + h K)^-1 z^d B_w``, evaluated at ``z = exp(i theta)`` for ``theta = 0``
+    and ``n_freq`` log-spaced values from ``1e-6`` to ``pi`` (Nyquist), through the eigendecomposition of
+    ``K``; the peak is refined by a golden-section search.  Returns ``inf`` for an unstable loop.
     """
     K = _gain(K)
     n = K.shape[0]
@@ -523,38 +561,41 @@ def discrete_hinf_norm(K, Bw, h, *, delay=0, n_freq=4000):
     d = check_delay(delay)
     if spectral_radius(delayed_loop_matrix(K, h, d)) >= 1:
         return math.inf
-    I = np.eye(n)
+    modal = _modal(K, Bw)
+    if modal is None:                       # not diagonalisable in practice: one solve per frequency
+        I = np.eye(n)
 
-    def gain(theta):
-        z = np.exp(1j * theta)
-        return float(np.linalg.norm(np.linalg.solve(z ** (d + 1) * I - z ** d * I + h * K, h * z ** d * Bw), 2))
+        def values_of(thetas):
+            out = []
+            for th in thetas:
+                z = np.exp(1j * th)
+                out.append(np.linalg.norm(np.linalg.solve(z ** (d + 1) * I - z ** d * I + h * K, h * Bw), 2))
+            return np.array(out)
+    else:
+        lam, V, c = modal
 
-    thetas = np.concatenate([[0.0], np.logspace(-6, np.log10(np.pi), n_freq)])
-    values = np.array([gain(th) for th in thetas])
-    i = int(np.argmax(values))
-    lo, hi = thetas[max(i - 1, 0)], thetas[min(i + 1, thetas.size - 1)]
-    g = 0.5 * (math.sqrt(5) - 1)
-    a, b = hi - g * (hi - lo), lo + g * (hi - lo)
-    for _ in range(60):
-        if gain(a) > gain(b):
-            hi = b
-        else:
-            lo = a
-        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
-    return max(float(values.max()), gain(0.5 * (lo + hi)))
+        def values_of(thetas):
+            z = np.exp(1j * np.asarray(thetas))[:, None]
+            return h * _norms(V, c, 1.0 / (z ** (d + 1) - z ** d + h * lam[None, :]) * z ** d)
+
+    return _peak(values_of, np.concatenate([[0.0], np.logspace(-6, np.log10(np.pi), n_freq)]))
 
 
 def continuous_hinf_norm(K, Bw, *, n_freq=4000):
-    """H-infinity norm of ``(sI + K)^-1 B_w`` by a frequency sweep (``1e-3`` to ``1e3 rho(K)`` rad/s)."""
+    """H-infinity norm of ``(sI + K)^-1 B_w`` (frequency sweep from 0 and ``1e-3`` to ``1e3 rho(K)`` rad/s)."""
     K = _gain(K)
     n = K.shape[0]
     Bw = _bw(Bw, n)
     lam = _eigenvalues(K)
     _check_stable(lam)
     rho = float(np.abs(lam).max())
-    ws = np.concatenate([[0.0], np.logspace(-3, np.log10(1e3 * rho), n_freq)])
-    I = np.eye(n)
-    return float(max(np.linalg.norm(np.linalg.solve(1j * w * I + K, Bw), 2) for w in ws))
+    grid = np.concatenate([[0.0], np.logspace(-3, np.log10(1e3 * rho), n_freq)])
+    modal = _modal(K, Bw)
+    if modal is None:
+        I = np.eye(n)
+        return float(max(np.linalg.norm(np.linalg.solve(1j * w * I + K, Bw), 2) for w in grid))
+    lam, V, c = modal
+    return _peak(lambda ws: _norms(V, c, 1.0 / (1j * np.asarray(ws)[:, None] + lam[None, :])), grid)
 
 
 def gain_bound_excess(K, Bw, gamma):

@@ -1,0 +1,541 @@
+"""Robot-level studies: how the disturbance is injected, the base frame, and what a real arm adds.
+
+Section V's disturbance is ``B omega`` with ``B`` eight ones in eq. (3), a
+vector in ``R^8``; a six-joint arm can only move its pose along the six
+directions its Jacobian spans, so the disturbance has to be mapped onto the
+arm somehow.  The injections studied here (the names of the simulators'
+``injection=`` keyword) are the joint velocity ``theta'_w = W(theta) omega``:
+
+``"J+B"``
+    ``W = J^+ B`` (the book's choice so far): the least-squares joint velocity
+    that comes closest to ``vec x' = B omega``.
+``"N+Bw"``
+    ``W = N^+ B_w``: the same, but closest in the error coordinates,
+    ``vec e' = -B_w omega``.
+``"twist-base"``
+    ``B``'s columns are pure dual quaternions ``xi = w + eps v`` (a twist: six
+    components), and the pose moves as ``x' = xi x / 2`` (``w`` the angular
+    velocity and ``v`` the velocity of the point at the base origin, both in
+    base coordinates); ``W = J^+ vec(xi x / 2)`` realises it exactly because
+    ``vec(xi x / 2)`` is tangent to the unit dual quaternions, a space ``J``
+    spans away from singularities.
+``"twist-tool"``
+    ``x' = x xi / 2``: the same twist expressed in the tool frame.
+``"joint"``
+    ``B`` is ``(n, m)``: ``W = B``, a joint-velocity disturbance.
+
+The functions ending in ``_linearised`` are analyses of the arm linearised at
+``theta_d`` (``q = theta_d + delta``; ``vec e = -N delta + O(delta^2)``)::
+
+    delta' = A delta + W omega,  e = -N delta,
+    A = -N^+ K N  (H-infinity law),  A = -k J^+ J = -k I  (baseline [11]),
+
+with ``N``, ``J``, ``W`` at ``theta_d``.  They are this module's own small
+implementation (pure linear algebra, no simulation): SECTV's
+``dqlib.experiment.linearised_arm`` / ``ratio_constant`` are the single source
+of Section V's numbers, and the integrator may dedupe.  The simulated studies
+call SIM's batched simulators (``dqlib.closedloop``) when they are available.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from . import algebra
+from ._validation import as_array
+from .error import disturbance_gain, error_jacobian, invariant_error
+from .kinematics import SerialManipulator
+from .sampled_data import check_delay, check_joint_speed_limits, check_noise_size, check_period
+
+__all__ = [
+    "INJECTIONS", "SMART5_SIX_JOINT_SPEED_LIMITS", "JOINT_LIMITS_SOURCE", "twist", "TWIST_ONES",
+    "injection_matrix", "disturbance_for", "moved_setup", "random_base_frames",
+    "LinearisedArm", "linearised_arm_local", "linearised_ratio", "linearised_dc_ratio", "linearised_hinf",
+    "ratio_constant_linearised", "cancelling_joint_speed", "perturbed_dh", "perturbed_robots",
+    "InjectionResult",
+]
+
+INJECTIONS = ("J+B", "N+Bw", "twist-base", "twist-tool", "joint")
+
+#: Joint-speed limits (rad/s) of the Comau Smart5 Six, a model related to (not the same as) the paper's
+#: SMART SiX, from the public MoveIt configuration :data:`JOINT_LIMITS_SOURCE`.
+SMART5_SIX_JOINT_SPEED_LIMITS = np.array([2.443, 2.792, 2.967, 7.854, 6.545, 9.6])
+JOINT_LIMITS_SOURCE = ("iaslab-unipd/smart5six_moveit_config, config/joint_limits.yaml "
+                       "(commit e93e9eb922219843787a031c15e808197b7ea7a7), max_velocity of joint_1 ... joint_6")
+
+
+def twist(angular, linear):
+    """``vec(w + eps v)``: a twist as a pure dual quaternion, ``(8,)``.
+
+    Parameters
+    ----------
+    angular, linear : array_like, shape (3,)
+        Angular velocity (rad/s) and linear velocity (m/s).
+    """
+    w = as_array(angular, "angular")
+    v = as_array(linear, "linear")
+    if w.shape != (3,) or v.shape != (3,):
+        raise ValueError(f"angular and linear must have shape (3,), got {w.shape}, {v.shape}")
+    return np.concatenate([[0.0], w, [0.0], v])
+
+
+#: The twist with all six components equal to one (1 rad/s about each axis, 1 m/s along each): the
+#: geometric reading of "every component of B equal".
+TWIST_ONES = twist(np.ones(3), np.ones(3))
+
+
+def _as_B(B, rows, name="B"):
+    B = as_array(B, name)
+    if B.ndim == 1:
+        B = B[:, None]
+    if B.ndim != 2 or B.shape[0] != rows:
+        raise ValueError(f"{name} must have shape ({rows},) or ({rows}, m), got {B.shape}")
+    return B
+
+
+def _check_injection(injection):
+    if injection not in INJECTIONS:
+        raise ValueError(f"injection must be one of {INJECTIONS}, got {injection!r}")
+    return injection
+
+
+def injection_matrix(robot, q, x_d, B, injection="J+B"):
+    """The joint velocity ``W`` (``theta'_w = W omega``) a disturbance injects at configuration ``q``.
+
+    Parameters
+    ----------
+    robot : SerialManipulator
+    q : array_like, shape (n,)
+    x_d : array_like, shape (8,)
+        Desired pose (enters ``B_w = H-(x_d) C8 B`` for ``"N+Bw"``).
+    B : array_like
+        ``(8, m)`` (or ``(8,)``) for every injection but ``"joint"``, ``(n, m)`` for ``"joint"``; for the
+        twist injections its columns must be pure (entries 0 and 4 zero).
+    injection : str
+        One of :data:`INJECTIONS`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, m)
+    """
+    _check_injection(injection)
+    x, J = robot.fkm_and_jacobian(np.asarray(q, dtype=float))
+    Jp = np.linalg.pinv(J)
+    if injection == "joint":
+        return _as_B(B, robot.dof).copy()
+    B = _as_B(B, 8)
+    if injection == "J+B":
+        return Jp @ B
+    if injection == "N+Bw":
+        N = error_jacobian(x_d, J)
+        return np.linalg.pinv(N) @ disturbance_gain(x_d, B)
+    if np.any(np.abs(B[[0, 4]]) > 0):
+        raise ValueError("for a twist injection the columns of B must be pure dual quaternions (entries 0, 4 zero)")
+    if injection == "twist-base":
+        return Jp @ (0.5 * algebra._haminus8(x) @ B)       # vec(xi x / 2) = H-(x) vec(xi) / 2
+    return Jp @ (0.5 * algebra._hamiplus8(x) @ B)          # vec(x xi / 2) = H+(x) vec(xi) / 2
+
+
+def disturbance_for(injection, setup=None, *, matched=True):
+    """The ``B`` this module uses for each injection, and its scale.
+
+    ``"J+B"`` and ``"N+Bw"`` use Section V's eight ones.  The physical
+    disturbances use :data:`TWIST_ONES` (twists) and ``ones(n)`` (joint), each
+    scaled, when ``matched`` is true, so that the joint velocity it injects at
+    ``theta_d`` has the same norm as ``J^+ B``'s: the comparison is then about
+    the *direction* of the disturbance, not its size (every ratio scales
+    linearly with the size).
+
+    Returns
+    -------
+    B : numpy.ndarray, shape (8, 1) or (n, 1)
+    scale : float
+        The factor applied to the unit disturbance (1 for ``"J+B"``, ``"N+Bw"``
+        and when ``matched`` is false).
+    """
+    from .experiment import section_v
+
+    _check_injection(injection)
+    s = section_v() if setup is None else setup
+    if injection in ("J+B", "N+Bw"):
+        return np.asarray(s.B, dtype=float).reshape(8, -1), 1.0
+    unit = np.ones((s.robot.dof, 1)) if injection == "joint" else TWIST_ONES[:, None]
+    if not matched:
+        return unit, 1.0
+    reference = np.linalg.norm(injection_matrix(s.robot, s.q_desired, s.x_d, s.B, "J+B"))
+    scale = reference / np.linalg.norm(injection_matrix(s.robot, s.q_desired, s.x_d, unit, injection))
+    return scale * unit, float(scale)
+
+
+def moved_setup(base, setup=None, *, move_B=False):
+    """Section V in a moved base frame ``y``: the same arm and joints, ``x_d' = y x_d``.
+
+    ``B`` stays eight ones *in the new frame* (``move_B=False``: the paper's
+    prescription applied in whatever frame one models in) or is the same
+    disturbance seen from the new frame, ``B' = H+(y) B`` (``move_B=True``).
+
+    Returns
+    -------
+    dict
+        ``robot`` (base ``y``), ``x_d``, ``B``, ``Bw = H-(x_d') C8 B'``.
+    """
+    from .experiment import section_v
+
+    s = section_v() if setup is None else setup
+    y = algebra.normalize(as_array(base, "base", last_dim=8))
+    r = s.robot
+    robot = SerialManipulator(np.array([r.theta, r.d, r.a, r.alpha, r.joint_types]), convention=r.convention,
+                              base=algebra.mul(y, r.base), effector=r.effector, name=r.name + ", moved base")
+    x_d = algebra.mul(y, s.x_d)
+    B = algebra.hamiplus8(y) @ s.B if move_B else np.asarray(s.B, dtype=float)
+    return {"robot": robot, "x_d": x_d, "B": B, "Bw": disturbance_gain(x_d, B), "q_desired": s.q_desired,
+            "q_init": s.q_init, "base": y}
+
+
+def random_base_frames(n, seed, translation_scale=0.5):
+    """``n`` seeded random base frames (:func:`dqlib.random_unit`, uniform rotations, translations N(0, scale^2))."""
+    if not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    return algebra.random_unit(np.random.default_rng(seed), size=int(n), translation_scale=translation_scale)
+
+
+# --- the arm linearised at theta_d (own implementation; SECTV's experiment.linearised_arm is the reference) ---
+
+@dataclass(frozen=True, eq=False)
+class LinearisedArm:
+    """``delta' = A delta + W omega``, ``vec e = C delta`` (the arm linearised at ``theta_d``).
+
+    Attributes
+    ----------
+    A : (n, n)   W : (n, m)   C : (8, n) ``= -N``   N, J : at ``theta_d``
+    """
+
+    A: np.ndarray
+    W: np.ndarray
+    C: np.ndarray
+    N: np.ndarray
+    J: np.ndarray
+
+
+def linearised_arm_local(controller, robot, q_d, x_d, W):
+    """The arm linearised at ``q_d`` (``fkm(q_d) = x_d``) under ``controller`` and the injection ``W``.
+
+    For the H-infinity law ``theta' = N^+ K vec e`` with ``vec e = -N delta``
+    to first order, ``A = -N^+ K N``; for the baseline [11] ``theta' = k J^+
+    vec(x_d - x_m) = -k J^+ J delta``, ``A = -k J^+ J``.
+
+    Parameters
+    ----------
+    controller : HInfController, BaselineController, Design or (8, 8) gain
+    robot : SerialManipulator
+    q_d : array_like, shape (n,)
+    x_d : array_like, shape (8,)
+    W : array_like, shape (n, m)
+        From :func:`injection_matrix`.
+
+    Returns
+    -------
+    LinearisedArm
+    """
+    x, J = robot.fkm_and_jacobian(np.asarray(q_d, dtype=float))
+    if np.abs(x - np.asarray(x_d)).max() > 1e-9:
+        raise ValueError("q_d must be a configuration with fkm(q_d) = x_d")
+    N = error_jacobian(x_d, J)
+    W = _as_B(W, robot.dof, "W")
+    if hasattr(controller, "k") and not hasattr(controller, "K"):
+        A = -controller.k * (np.linalg.pinv(J) @ J)
+    else:
+        K = getattr(controller, "K", controller)
+        K = as_array(K, "K", ndim_min=2)
+        A = -np.linalg.pinv(N) @ K @ N
+    return LinearisedArm(A=A, W=W, C=-N, N=N, J=J)
+
+
+def linearised_dc_ratio(arm):
+    """``||C A^-1 W||_2``: the quasi-static gain from ``omega`` to ``vec e``.
+
+    For a disturbance far below the loop's bandwidth (5 rad/s against
+    thousands), ``vec e(t) = C A^-1 W omega(t)`` up to a relative error of
+    order ``(5 / lambda_min)^2``, so for one disturbance column this is the
+    paper's ratio ``int ||e|| / int |omega|`` and the L2 gain.
+    """
+    return float(np.linalg.norm(arm.C @ np.linalg.solve(arm.A, arm.W), 2))
+
+
+def linearised_ratio(arm, amplitude=1.1, frequency=5.0, t1=10.0, n_log=400, dt=1e-3):
+    """The paper's ratio ``int_0^t1 ||e|| / int_0^t1 |omega|`` of the linearised arm from zero initial state.
+
+    Exact solution (eigendecomposition of ``A`` plus the particular solution
+    of the cosine), sampled on a grid that resolves the transient
+    (log-spaced from 1e-7 s) and then every ``dt``; trapezoid rule.
+    """
+    from .metrics import noise_to_error_ratio
+    from .simulation import error_model_exact
+
+    t = np.unique(np.concatenate([[0.0], np.geomspace(1e-7, 0.1, n_log), np.arange(0.0, t1 + dt / 2, dt)]))
+    # delta' = A delta + W a cos(wt)  is  e' = -K e - Bw a cos(w t) with K = -A, Bw = -W
+    delta = error_model_exact(-arm.A, -arm.W, amplitude, frequency, t, np.zeros(arm.A.shape[0]))
+    e = delta @ arm.C.T
+    w = np.outer(amplitude * np.cos(frequency * t), np.ones(arm.W.shape[1]))
+    return noise_to_error_ratio(t, e, w)
+
+
+def linearised_hinf(arm, n_freq=2000):
+    """H-infinity norm of ``C (sI - A)^-1 W`` (frequency sweep, 1e-3 to 1e3 times the fastest mode)."""
+    lam = np.linalg.eigvals(arm.A)
+    if np.any(lam.real >= 0):
+        return math.inf
+    rho = float(np.abs(lam).max())
+    ws = np.concatenate([[0.0], np.logspace(-3, np.log10(1e3 * rho), n_freq)])
+    I = np.eye(arm.A.shape[0])
+    return float(max(np.linalg.norm(arm.C @ np.linalg.solve(1j * w * I - arm.A, arm.W), 2) for w in ws))
+
+
+def ratio_constant_linearised(injection="J+B", *, setup=None, base=None, move_B=False, alpha=None):
+    """``c`` in ``ratio = c / alpha`` for Corollary 1 on the arm linearised at ``theta_d``.
+
+    Corollary 1's gain is proportional to ``alpha`` (eq. (14)), so ``A`` is
+    too and the quasi-static ratio is exactly ``c / alpha`` with ``c = alpha
+    ||C A(alpha)^-1 W||``.
+
+    Returns
+    -------
+    dict
+        ``c`` (quasi-static), ``c_hinf`` (``alpha`` times the linearised
+        H-infinity norm), ``alpha_for_0.0013 = c / 0.0013``,
+        ``gamma_violation_alpha = c_hinf / gamma`` (below it the linearised arm's
+        attenuation exceeds ``gamma``), ``W_norm``, ``Bw`` (the design's).
+    """
+    from .designs import closed_form_gain
+    from .experiment import ALPHA, GAMMA, section_v
+
+    s = section_v() if setup is None else setup
+    a = ALPHA if alpha is None else alpha
+    if base is None:
+        robot, x_d, B8, Bw = s.robot, s.x_d, s.B, s.Bw
+    else:
+        m = moved_setup(base, s, move_B=move_B)
+        robot, x_d, B8, Bw = m["robot"], m["x_d"], m["B"], m["Bw"]
+    B_inj = B8 if injection in ("J+B", "N+Bw") else disturbance_for(injection, s)[0]
+    W = injection_matrix(robot, s.q_desired, x_d, B_inj, injection)
+    design = closed_form_gain(Bw, GAMMA, a)
+    arm = linearised_arm_local(design.K, robot, s.q_desired, x_d, W)
+    c = a * linearised_dc_ratio(arm)
+    c_hinf = a * linearised_hinf(arm)
+    return {"c": c, "c_hinf": c_hinf, "alpha_for_0.0013": c / 0.0013, "gamma_violation_alpha": c_hinf / GAMMA,
+            "W_norm": float(np.linalg.norm(W)), "arm": arm, "alpha": a}
+
+
+def cancelling_joint_speed(injection="J+B", setup=None, amplitude=None):
+    """Peak joint speeds (rad/s, per joint) the arm needs to cancel the disturbance at ``theta_d``.
+
+    Holding ``x_m = x_d`` against ``theta'_w = W omega`` needs ``theta'_c =
+    -W omega``; with ``omega = a cos(5 t)`` its peak per joint is ``a |W|``.
+    """
+    from .experiment import DISTURBANCE_AMPLITUDE, section_v
+
+    s = section_v() if setup is None else setup
+    a = DISTURBANCE_AMPLITUDE if amplitude is None else amplitude
+    B, _ = disturbance_for(injection, s)
+    W = injection_matrix(s.robot, s.q_desired, s.x_d, B, injection)
+    return a * np.abs(W[:, 0])
+
+
+# --- model error ------------------------------------------------------------------------------
+
+def perturbed_dh(robot, rng, *, length_sd=1e-3, angle_sd=np.deg2rad(0.1)):
+    """One calibration error: ``d`` and ``a`` plus N(0, length_sd^2) (metres), ``theta`` offsets and
+    ``alpha`` plus N(0, angle_sd^2) (radians).  Returns the perturbed table rows (theta, d, a, alpha)."""
+    length_sd = check_noise_size(length_sd, "length_sd")
+    angle_sd = check_noise_size(angle_sd, "angle_sd")
+    n = robot.dof
+    return (robot.theta + angle_sd * rng.standard_normal(n), robot.d + length_sd * rng.standard_normal(n),
+            robot.a + length_sd * rng.standard_normal(n), robot.alpha + angle_sd * rng.standard_normal(n))
+
+
+def perturbed_robots(robot, n, seed, *, length_sd=1e-3, angle_sd=np.deg2rad(0.1)):
+    """``n`` seeded copies of ``robot`` with calibration errors (:func:`perturbed_dh`): the controller's model."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(int(n)):
+        theta, d, a, alpha = perturbed_dh(robot, rng, length_sd=length_sd, angle_sd=angle_sd)
+        out.append(SerialManipulator(np.array([theta, d, a, alpha, robot.joint_types]), convention=robot.convention,
+                                     base=robot.base, effector=robot.effector, name=robot.name + ", perturbed"))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class InjectionResult:
+    """The robot-level numbers of one injection (see :func:`dqlib.studies` page 12)."""
+
+    injection: str
+    c_linearised: float
+    c_simulated: float = None
+    alpha_for_ratio: float = None
+    gamma_violation_alpha: float = None
+    effort: dict = field(default_factory=dict)
+
+
+# --- a small sampled-loop simulator of the arm (reference implementation; SIM's
+# --- dqlib.closedloop.simulate_sampled_batch is the fast one, the integrator may dedupe) -------------------
+
+def _law_arrays(controllers, x_d, n_runs):
+    """Stack ``(T, K)`` of each controller (``theta' = (T J)^+ K T (x_d - x)``) as (N, 8, 8) arrays."""
+    from .controllers import BaselineController, HInfController
+
+    if not isinstance(controllers, (list, tuple)):
+        controllers = [controllers] * n_runs
+    if len(controllers) != n_runs:
+        raise ValueError(f"got {len(controllers)} controllers for {n_runs} runs")
+    Ts, Ks = [], []
+    for c in controllers:
+        if not hasattr(c, "law_matrices"):
+            c = HInfController(c)
+        T, K = c.law_matrices(x_d)
+        Ts.append(T)
+        Ks.append(K)
+    return np.array(Ts), np.array(Ks)
+
+
+def sampled_arm_reference(robot, controllers, q0, x_d, B, omega, *, h, t1=None, steps=None, delay=0,
+                          injection="J+B", joint_speed_limit=None, n_runs=None):
+    """The arm under a digital controller: ``theta_{k+1} = theta_k + h (sat(theta'_c(k - d)) + W(theta_k) omega_k)``.
+
+    A plain NumPy reference of SIM's ``simulate_sampled_batch`` (Euler hold, one true arm, no model error):
+    the command computed from the pose measured at ``t_{k-d}`` is applied, clipped per joint to
+    ``joint_speed_limit``, over ``[t_k, t_k + h)``; the disturbance's joint velocity ``W(theta_k) omega(t_k)``
+    (:func:`injection_matrix`) is added.
+
+    Parameters
+    ----------
+    robot : SerialManipulator
+    controllers : controller, Design, (8, 8) gain, or a list of them (one per run)
+    q0 : array_like, shape (n,) or (N, n)
+    x_d : array_like, shape (8,)
+    B : array_like
+        As for :func:`injection_matrix`.
+    omega : callable ``t -> (m,)`` or None
+    h : float or array_like (N,)
+        Period (s), > 0; one per run is allowed when ``omega`` is None.
+    t1 : float, optional
+        Final time (s), > 0; or give ``steps``, the number of periods.
+    delay : int
+        Delay in periods, >= 0.
+    injection : str
+    joint_speed_limit : array_like (n,) or float, optional
+        Per-joint limits (rad/s), > 0.
+
+    Returns
+    -------
+    t : (T,) or (N, T)   q : (N, T, n)   e : (N, T, 8)   theta_dot : (N, T, n) applied commands (after
+    clipping)
+    """
+    if np.ndim(h) == 0:
+        h = check_period(h)
+    else:
+        h = np.array([check_period(v) for v in np.asarray(h, dtype=float)])
+        if omega is not None:
+            raise ValueError("one period per run (h of shape (N,)) needs omega=None")
+    if steps is None:
+        if t1 is None:
+            raise ValueError("give t1 or steps")
+        steps = int(math.floor(check_period(t1, "t1") / np.max(h) + 1e-9))
+    if not (isinstance(steps, (int, np.integer)) and steps >= 1):
+        raise ValueError(f"steps must be a positive integer, got {steps!r}")
+    d = check_delay(delay)
+    _check_injection(injection)
+    n = robot.dof
+    q0 = as_array(q0, "q0")
+    if q0.ndim == 1:
+        N_runs = n_runs or (len(controllers) if isinstance(controllers, (list, tuple)) else 1)
+        q0 = np.tile(q0, (N_runs, 1))
+    N_runs = q0.shape[0]
+    h_col = np.broadcast_to(np.asarray(h, dtype=float), (N_runs,))[:, None]
+    lim = None if joint_speed_limit is None else check_joint_speed_limits(joint_speed_limit, n)
+    x_d = np.asarray(x_d, dtype=float)
+    T, K = _law_arrays(controllers, x_d, N_runs)
+    t = h * np.arange(steps + 1) if np.ndim(h) == 0 else h[:, None] * np.arange(steps + 1)
+    Bm = _as_B(B, n if injection == "joint" else 8)
+    q = np.empty((N_runs, steps + 1, n))
+    e = np.empty((N_runs, steps + 1, 8))
+    td = np.zeros((N_runs, steps + 1, n))
+    q[:, 0] = q0
+    history = []
+    C8 = np.asarray(getattr(algebra, "C8_DIAG", None) if hasattr(algebra, "C8_DIAG") else algebra._C8_DIAG)
+    Tinv_e = algebra._haminus8(x_d) * C8[None, :]
+    for k in range(steps + 1):
+        x, J = robot.fkm_and_jacobian(q[:, k])
+        e[:, k] = (x_d - x) @ Tinv_e.T
+        if k == steps:
+            break
+        A = T @ J
+        rhs = (K @ (T @ (x_d - x)[..., None]))
+        At = np.swapaxes(A, 1, 2)
+        cmd = np.linalg.solve(At @ A, At @ rhs)[..., 0]
+        history.append(cmd)
+        applied = history[k - d] if k >= d else np.zeros_like(cmd)
+        if lim is not None:
+            applied = np.clip(applied, -lim, lim)
+        td[:, k] = applied
+        w = np.zeros(Bm.shape[1]) if omega is None else np.atleast_1d(np.asarray(omega(k * h), dtype=float))
+        if injection == "joint":
+            dist = np.broadcast_to(Bm @ w, (N_runs, n))
+        else:
+            v = Bm @ w
+            if injection == "J+B":
+                rhs_w = np.broadcast_to(v, (N_runs, 8))
+            elif injection == "N+Bw":
+                Nmat = Tinv_e @ J
+                Bw = Tinv_e @ v
+                Nt = np.swapaxes(Nmat, 1, 2)
+                dist = np.linalg.solve(Nt @ Nmat, Nt @ np.broadcast_to(Bw, (N_runs, 8))[..., None])[..., 0]
+            elif injection == "twist-base":
+                rhs_w = 0.5 * algebra._mul(np.broadcast_to(v, x.shape), x)
+            else:
+                rhs_w = 0.5 * algebra._mul(x, np.broadcast_to(v, x.shape))
+            if injection != "N+Bw":
+                Jt = np.swapaxes(J, 1, 2)
+                dist = np.linalg.solve(Jt @ J, Jt @ rhs_w[..., None])[..., 0]
+        q[:, k + 1] = q[:, k] + h_col * (applied + dist)
+        if not np.all(np.isfinite(q[:, k + 1])):
+            q[:, k + 1:] = np.nan
+            e[:, k + 1:] = np.nan
+            break
+    return t, q, e, td
+
+
+# --- the ledger -------------------------------------------------------------------------------------
+
+def claim(id, quantity, our_value, *, model, note, paper_section="beyond", status="beyond the paper",
+          paper_value=None, tolerance=None, alpha=None, choice=None):
+    """One ledger entry with every field of the agreed schema (``choice`` included)."""
+    return dict(id=id, paper_section=paper_section, quantity=quantity, paper_value=paper_value,
+                our_value=our_value, tolerance=tolerance, status=status, model=model, alpha=alpha, note=note,
+                choice=choice)
+
+
+def record(claims):
+    """Record ``claims`` with :func:`dqlib.ledger.record_claims`.
+
+    Until the ledger with the extended vocabulary (``"beyond the paper"``,
+    ``"depends on a modelling choice"``, the ``choice`` field) is installed,
+    the entries are written unchanged to ``<output_dir>/claims-pending.json``
+    (merged by ``id``) so that no number is lost; the integrator removes this
+    fallback once INFRA's ledger is merged.
+    """
+    import json
+
+    from . import ledger
+
+    statuses = getattr(ledger, "STATUSES", ())
+    if "beyond the paper" in statuses and "choice" in getattr(ledger, "FIELDS", ()):
+        return ledger.record_claims(claims)
+    from .plotting import output_dir
+
+    path = output_dir() / "claims-pending.json"
+    merged = {c["id"]: c for c in (json.loads(path.read_text()) if path.exists() else [])}
+    for c in claims:
+        merged[c["id"]] = {k: ledger._plain(v) for k, v in c.items()}
+    path.write_text(json.dumps([merged[k] for k in sorted(merged)], indent=1, ensure_ascii=False) + "\n")
+    return claims
