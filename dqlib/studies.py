@@ -452,7 +452,14 @@ def sampled_arm_reference(robot, controllers, q0, x_d, B, omega, *, h, t1=None, 
         q0 = np.tile(q0, (N_runs, 1))
     N_runs = q0.shape[0]
     h_col = np.broadcast_to(np.asarray(h, dtype=float), (N_runs,))[:, None]
-    lim = None if joint_speed_limit is None else check_joint_speed_limits(joint_speed_limit, n)
+    if joint_speed_limit is None:
+        lim = None
+    elif np.ndim(joint_speed_limit) == 2:
+        lim = np.array([check_joint_speed_limits(row, n) for row in np.asarray(joint_speed_limit, dtype=float)])
+        if lim.shape[0] != N_runs:
+            raise ValueError(f"joint_speed_limit of shape (N, n) must have N = {N_runs} rows, got {lim.shape}")
+    else:
+        lim = check_joint_speed_limits(joint_speed_limit, n)
     x_d = np.asarray(x_d, dtype=float)
     T, K = _law_arrays(controllers, x_d, N_runs)
     t = h * np.arange(steps + 1) if np.ndim(h) == 0 else h[:, None] * np.arange(steps + 1)
@@ -539,3 +546,149 @@ def record(claims):
         merged[c["id"]] = {k: ledger._plain(v) for k, v in c.items()}
     path.write_text(json.dumps([merged[k] for k in sorted(merged)], indent=1, ensure_ascii=False) + "\n")
     return claims
+
+
+# --- page 12: injections and base frames -------------------------------------------------------------
+
+def frame_study_linearised(frames, *, alpha=None, injection="J+B", move_B=False, setup=None):
+    """``c`` (ratio ``= c / alpha``) of Corollary 1 on the arm linearised at ``theta_d``, in each base frame.
+
+    In the frame ``y`` the arm's pose and Jacobian are ``y x`` and ``H+(y) J`` (the same joints), so
+    ``N = H-(y x_d) C8 H+(y) J`` is the original ``N`` (Section IV-A) and only the disturbance and the
+    design change: ``B`` is eight ones in the new frame (``move_B=False``, SECTV's convention) or the same
+    physical disturbance ``H+(y) B`` (``move_B=True``, then ``B_w`` and the design do not change and only
+    the injection can; a base-frame twist is then ``Ad(y) xi = y xi y*``); ``B_w = H-(y x_d) C8 B``, ``K`` Corollary 1's gain for it, ``W`` the injection at
+    ``theta_d`` in that frame.  ``c = alpha ||N (N^+ K N)^-1 W||`` (:func:`linearised_dc_ratio`).
+
+    Parameters
+    ----------
+    frames : array_like, shape (F, 8)
+        Unit dual quaternions (:func:`random_base_frames`).
+    alpha : float, optional
+        Default :data:`dqlib.experiment.ALPHA`; ``c`` does not depend on it (the gain is linear in alpha).
+    injection : {"J+B", "N+Bw", "twist-base", "twist-tool"}
+    move_B : bool
+
+    Returns
+    -------
+    numpy.ndarray, shape (F,)
+    """
+    from .designs import closed_form_gain
+    from .experiment import ALPHA, GAMMA, section_v
+
+    s = section_v() if setup is None else setup
+    a = ALPHA if alpha is None else float(alpha)
+    if injection == "joint":
+        raise ValueError("a joint-velocity disturbance does not depend on the base frame")
+    _check_injection(injection)
+    frames = algebra.normalize(as_array(frames, "frames", last_dim=8).reshape(-1, 8))
+    x0, J0 = s.robot.fkm_and_jacobian(np.asarray(s.q_desired, dtype=float))
+    N = error_jacobian(s.x_d, J0)
+    Np = np.linalg.pinv(N)
+    B0 = np.asarray(s.B, dtype=float).reshape(8, -1)
+    B_twist = None if injection in ("J+B", "N+Bw") else TWIST_ONES[:, None]
+    out = np.empty(frames.shape[0])
+    for i, y in enumerate(frames):
+        x_d = algebra.mul(y, s.x_d)
+        J = algebra.hamiplus8(y) @ J0
+        B = algebra.hamiplus8(y) @ B0 if move_B else B0
+        Bw = disturbance_gain(x_d, B)
+        K = closed_form_gain(Bw, GAMMA, a).K
+        if injection == "J+B":
+            W = np.linalg.pinv(J) @ B
+        elif injection == "N+Bw":
+            W = Np @ Bw
+        elif injection == "twist-base":
+            # the same physical twist seen from the new frame is Ad(y) xi = y xi y*
+            xi = algebra.hamiplus8(y) @ algebra.haminus8(algebra.conj(y)) @ B_twist if move_B else B_twist
+            W = np.linalg.pinv(J) @ (0.5 * algebra.haminus8(x_d) @ xi)
+        else:
+            W = np.linalg.pinv(J) @ (0.5 * algebra.hamiplus8(x_d) @ B_twist)
+        out[i] = a * np.linalg.norm(N @ np.linalg.solve(Np @ K @ N, W), 2)
+    return out
+
+
+def effort_ratios(t, theta_dot_corollary, theta_dot_baseline, *, transient=0.05):
+    """Fig. 4's comparisons: the baseline's effort over Corollary 1's, four ways.
+
+    Returns
+    -------
+    dict
+        ``peak`` (ratio of the peaks of ``||theta'||``), ``largest_pointwise`` (largest ratio at one time within
+        the first ``transient`` seconds, where both efforts are large), ``integral`` (of ``||theta'||``),
+        ``energy`` (of ``||theta'||^2``).
+    """
+    t = as_array(t, "t")
+    a = np.linalg.norm(as_array(theta_dot_corollary, "theta_dot_corollary"), axis=-1)
+    b = np.linalg.norm(as_array(theta_dot_baseline, "theta_dot_baseline"), axis=-1)
+    trap = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+    early = (t <= transient) & (a > 0)
+    return {"peak": float(b.max() / a.max()), "largest_pointwise": float(np.max(b[early] / a[early])),
+            "integral": trap(b) / trap(a), "energy": trap(b**2) / trap(a**2)}
+
+
+@dataclass(frozen=True, eq=False)
+class SampledRuns:
+    """Sampled runs stacked on a leading axis: ``t`` (T,), ``q`` (N, T, n), ``e`` (N, T, 8), ``theta_dot``
+    (N, T, n) the applied commands, ``diverged`` (indices), ``backend`` (which simulator ran them)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    e: np.ndarray
+    theta_dot: np.ndarray
+    diverged: np.ndarray
+    backend: str
+
+
+def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, joint_speed_limit=None,
+                  injection="J+B", model_robot=None, encoder_noise=0.0, seed=None):
+    """Sampled-data runs of the arm: SIM's ``dqlib.closedloop.simulate_sampled_batch`` when it is installed,
+    else :func:`sampled_arm_reference` (no model error or encoder noise there).
+
+    Parameters are those of ``simulate_sampled_batch`` (Euler hold); see :func:`sampled_arm_reference`.
+    Bad input (``h <= 0``, a negative or non-integer ``delay``, limits ``<= 0``, a non-finite or negative
+    ``encoder_noise``) raises ``ValueError`` before anything runs.
+
+    Returns
+    -------
+    SampledRuns
+    """
+    check_period(h)
+    check_period(t1, "t1")
+    check_delay(delay)
+    if joint_speed_limit is not None:
+        lim = np.asarray(joint_speed_limit, dtype=float)
+        check_joint_speed_limits(lim.reshape(-1), None)
+    noise = np.asarray(encoder_noise, dtype=float)
+    for v in noise.reshape(-1):
+        check_noise_size(v)
+    try:
+        from .closedloop import simulate_sampled_batch
+    except ImportError:
+        simulate_sampled_batch = None
+    if simulate_sampled_batch is not None:
+        run = simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, h=h, t1=t1, delay=delay,
+                                     joint_speed_limit=joint_speed_limit, model_robot=model_robot,
+                                     encoder_noise=encoder_noise, seed=seed, injection=injection)
+        return SampledRuns(t=run.t, q=run.q, e=run.e, theta_dot=run.theta_dot, diverged=run.info["diverged"],
+                           backend="dqlib.closedloop.simulate_sampled_batch")
+    if model_robot is not None or np.any(noise > 0):
+        raise NotImplementedError("model error and encoder noise need dqlib.closedloop.simulate_sampled_batch")
+    if np.ndim(x_d) == 2:
+        raise NotImplementedError("one x_d per run needs dqlib.closedloop.simulate_sampled_batch")
+    t, q, e, td = sampled_arm_reference(robot, controllers, q0, x_d, B, omega, h=h, t1=t1, delay=delay,
+                                        injection=injection, joint_speed_limit=joint_speed_limit)
+    diverged = np.flatnonzero(~np.all(np.isfinite(q[:, -1]), axis=1))
+    return SampledRuns(t=t, q=q, e=e, theta_dot=td, diverged=diverged, backend="dqlib.studies.sampled_arm_reference")
+
+
+def pose_errors(x, x_d):
+    """Position error (m) and rotation error (rad) of poses ``x`` (..., 8) from ``x_d``.
+
+    ``||p_d - p_m||`` and the angle of ``r_m* r_d`` (in ``[0, pi]``, either sign of the double cover).
+    """
+    x = np.asarray(x, dtype=float)
+    p = algebra._translation(x) - algebra._translation(np.broadcast_to(x_d, x.shape))
+    r = algebra._qmul(x[..., :4] * np.array([1.0, -1, -1, -1]), np.broadcast_to(np.asarray(x_d)[:4], x[..., :4].shape))
+    angle = 2 * np.arccos(np.clip(np.abs(r[..., 0]), 0.0, 1.0))
+    return np.linalg.norm(p, axis=-1), angle
