@@ -26,7 +26,11 @@ parts:
       - file: book/09_beyond
   - caption: From the paper to the robot
     chapters:
+      - file: book/12_modelling_choices
       - file: book/13_sampling
+      - file: book/14_delay_and_limits
+      - file: book/15_model_error
+      - file: book/16_practitioner
   - caption: Reproduction report and errata
     chapters:
       - file: book/10_report

@@ -72,7 +72,15 @@ _DIVERGED = 1e100
 # --- input checks ---------------------------------------------------------------------------
 
 def check_period(h, name="h"):
-    """Return the control period ``h`` as a float, or raise ``ValueError`` unless it is finite and > 0."""
+    """Return the control period ``h`` as a float, or raise ``ValueError`` unless it is finite and > 0.
+
+    Parameters
+    ----------
+    h : float
+        The value to check.
+    name : str
+        Its name in the error message.
+    """
     value = float(as_array(h, name, ndim_min=0)) if np.ndim(h) == 0 else None
     if value is None:
         raise ValueError(f"{name} must be a scalar period in seconds, got shape {np.shape(h)}")
@@ -82,7 +90,15 @@ def check_period(h, name="h"):
 
 
 def check_delay(d, name="delay"):
-    """Return a delay in periods as an int, or raise ``ValueError`` unless it is a non-negative integer."""
+    """Return a delay in periods as an int, or raise ``ValueError`` unless it is a non-negative integer.
+
+    Parameters
+    ----------
+    d : int
+        Delay in periods.
+    name : str
+        Its name in the error message.
+    """
     if isinstance(d, bool) or not isinstance(d, (Integral, float, np.floating)):
         raise ValueError(f"{name} must be a non-negative integer number of periods, got {d!r}")
     if not np.isfinite(d) or d < 0 or int(d) != d:
@@ -94,6 +110,15 @@ def check_joint_speed_limits(limits, n=None, name="joint_speed_limit"):
     """Return per-joint speed limits (rad/s) as a float array, or raise ``ValueError``.
 
     A scalar is broadcast to ``n`` joints; every limit must be finite and > 0.
+
+    Parameters
+    ----------
+    limits : float or array_like, shape (n,)
+        Speed limits (rad/s).
+    n : int, optional
+        Number of joints.
+    name : str
+        Its name in the error message.
     """
     lim = as_array(limits, name, ndim_min=0)
     if lim.ndim == 0 and n is not None:
@@ -107,7 +132,15 @@ def check_joint_speed_limits(limits, n=None, name="joint_speed_limit"):
 
 
 def check_noise_size(size, name="encoder_noise"):
-    """Return a noise or error size (standard deviation) as a float; finite and >= 0, else ``ValueError``."""
+    """Return a noise or error size (standard deviation) as a float; finite and >= 0, else ``ValueError``.
+
+    Parameters
+    ----------
+    size : float
+        A standard deviation.
+    name : str
+        Its name in the error message.
+    """
     if np.ndim(size) != 0:
         raise ValueError(f"{name} must be a scalar, got shape {np.shape(size)}")
     try:
@@ -278,6 +311,21 @@ def simulate_sampled_error_exact_check(K, Bw, amplitude, frequency, h, steps, e0
     ``e_k = Phi^k (e0 - p_0) + p_k`` with the periodic particular solution
     ``p_k = Re(c z^k)``, ``z = exp(i f h)``, ``(z I - Phi) c = -h B_w a``.
 
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    amplitude, frequency : float
+        ``omega = amplitude cos(frequency t)``.
+    h : float
+        Period (s), > 0.
+    steps : int
+        Number of periods.
+    e0 : array_like, shape (n,)
+        Initial error.
+
     Returns
     -------
     numpy.ndarray, shape (steps + 1, n)
@@ -303,7 +351,12 @@ def simulate_sampled_error_exact_check(K, Bw, amplitude, frequency, h, steps, e0
 # --- stability limits ------------------------------------------------------------------------
 
 def spectral_radius(A):
-    """Largest eigenvalue modulus of a square matrix."""
+    """Largest eigenvalue modulus of a square matrix.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    """
     A = as_array(A, "A", ndim_min=2)
     return float(np.max(np.abs(np.linalg.eigvals(A))))
 
@@ -340,12 +393,26 @@ def non_oscillation_limit(K):
 
     For complex eigenvalues the value ``min Re(l) / |l|^2`` is returned (half
     the stability limit), the same "half the limit" margin.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
     """
     return 0.5 * stability_limit(K)
 
 
 def delayed_loop_matrix(K, h, d):
     """State matrix of ``e_{k+1} = e_k - h K e_{k-d}`` on the stacked state ``(e_k, ..., e_{k-d})``.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    h : float
+        Period (s), > 0.
+    d : int
+        Delay in periods, >= 0.
 
     Returns
     -------
@@ -393,7 +460,15 @@ def _max_root(a, d):
 
 
 def discrete_delay_limit_numeric(d, *, tol=1e-12):
-    """:func:`discrete_delay_limit` found numerically: bisection on the roots of ``z^{d+1} - z^d + a``."""
+    """:func:`discrete_delay_limit` found numerically: bisection on the roots of ``z^{d+1} - z^d + a``.
+
+    Parameters
+    ----------
+    d : int
+        Delay in periods, >= 0.
+    tol : float
+        Absolute tolerance of the bisection on ``a``.
+    """
     d = check_delay(d)
     lo, hi = 0.0, 2.0 + 1e-9
     if _max_root(hi, d) < 1:
@@ -415,6 +490,11 @@ def delay_margin(K):
     |lambda|`` and ``w tau = pi/2 - |phi|``; so ``tau* = min (pi/2 - |phi|) /
     |lambda|``, which is ``pi / (2 lambda_max)`` for real eigenvalues.
 
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+
     Raises
     ------
     ValueError
@@ -430,6 +510,13 @@ def sampled_delay_limit(K, delay):
 
     For real eigenvalues ``h* = discrete_delay_limit(d) / lambda_max``;
     otherwise found numerically (:func:`stability_limit_numeric`).
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    delay : int
+        Delay in periods, >= 0.
     """
     K = _gain(K)
     d = check_delay(delay)
@@ -441,7 +528,17 @@ def sampled_delay_limit(K, delay):
 
 
 def stability_limit_numeric(K, *, delay=0, rtol=1e-10):
-    """The stability limit on ``h`` by bisection on the spectral radius of :func:`delayed_loop_matrix`."""
+    """The stability limit on ``h`` by bisection on the spectral radius of :func:`delayed_loop_matrix`.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    delay : int
+        Delay in periods, >= 0.
+    rtol : float
+        Relative accuracy of the bisection on ``h``.
+    """
     K = _gain(K)
     d = check_delay(delay)
     lam = _eigenvalues(K)
@@ -461,7 +558,15 @@ def stability_limit_numeric(K, *, delay=0, rtol=1e-10):
 # --- the gain gamma needs, and the gamma a period allows ---------------------------------------
 
 def dc_gain(K, Bw):
-    """``||K^-1 B_w||_2``: the low-frequency gain of ``(sI + K)^-1 B_w``, a lower bound on its H-infinity norm."""
+    """``||K^-1 B_w||_2``: the low-frequency gain of ``(sI + K)^-1 B_w``, a lower bound on its H-infinity norm.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    """
     K = _gain(K)
     Bw = _bw(Bw, K.shape[0])
     return float(np.linalg.norm(np.linalg.solve(K, Bw), 2))
@@ -475,6 +580,13 @@ def minimum_gain(Bw, gamma):
     gives the same bound on ``lambda_max``; over the gains Theorem 1 certifies
     it is the infimum of ``lambda_max`` (``lmi_gain`` with the
     minimum-eigenvalue objective finds it).
+
+    Parameters
+    ----------
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    gamma : float
+        Attenuation level, > 0.
     """
     gamma = check_period(gamma, "gamma")
     Bw = as_array(Bw, "Bw")
@@ -493,6 +605,15 @@ def longest_period(Bw, gamma, criterion="stability"):
     ``c = 2`` (``"stability"``: ``h lambda_max < 2`` with ``lambda_max >=
     ||B_w|| / gamma``; a strict bound, not attained) or ``c = 1``
     (``"non-oscillating"``: ``h lambda_max <= 1``).
+
+    Parameters
+    ----------
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    gamma : float
+        Attenuation level, > 0.
+    criterion : {"stability", "non-oscillating"}
+        See :data:`CRITERIA`.
     """
     return _criterion(criterion) / minimum_gain(Bw, gamma)
 
@@ -504,6 +625,15 @@ def attainable_gamma(Bw, h, criterion="stability"):
     ``h ||B_w||`` is also the smallest H-infinity norm of the sampled loop over
     scalar gains ``K = kI`` (attained at ``h k = 1``; see
     :func:`discrete_hinf_norm`).
+
+    Parameters
+    ----------
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    h : float or array_like
+        Period(s) in seconds, > 0.
+    criterion : {"stability", "non-oscillating"}
+        See :data:`CRITERIA`.
     """
     c = _criterion(criterion)
     h_arr = as_array(h, "h", ndim_min=0)
@@ -553,6 +683,19 @@ def discrete_hinf_norm(K, Bw, h, *, delay=0, n_freq=4000):
     ``G(z) = -h (z^{d+1} I - z^d I + h K)^-1 z^d B_w``, evaluated at ``z = exp(i theta)`` for ``theta = 0``
     and ``n_freq`` log-spaced values from ``1e-6`` to ``pi`` (Nyquist), through the eigendecomposition of
     ``K``; the peak is refined by a golden-section search.  Returns ``inf`` for an unstable loop.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    h : float
+        Period (s), > 0.
+    delay : int
+        Delay in periods, >= 0.
+    n_freq : int
+        Number of frequencies of the sweep.
     """
     K = _gain(K)
     n = K.shape[0]
@@ -582,7 +725,17 @@ def discrete_hinf_norm(K, Bw, h, *, delay=0, n_freq=4000):
 
 
 def continuous_hinf_norm(K, Bw, *, n_freq=4000):
-    """H-infinity norm of ``(sI + K)^-1 B_w`` (frequency sweep from 0 and ``1e-3`` to ``1e3 rho(K)`` rad/s)."""
+    """H-infinity norm of ``(sI + K)^-1 B_w`` (frequency sweep from 0 and ``1e-3`` to ``1e3 rho(K)`` rad/s).
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    n_freq : int
+        Number of frequencies of the sweep.
+    """
     K = _gain(K)
     n = K.shape[0]
     Bw = _bw(Bw, n)
@@ -600,6 +753,15 @@ def continuous_hinf_norm(K, Bw, *, n_freq=4000):
 
 def gain_bound_excess(K, Bw, gamma):
     """How far a gain is above the minimum that ``gamma`` requires.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n), a Design or a controller
+        The gain of ``e' = -K e - B_w omega``.
+    Bw : array_like, shape (n,) or (n, m)
+        Disturbance matrix of the error model.
+    gamma : float
+        Attenuation level, > 0.
 
     Returns
     -------

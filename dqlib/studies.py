@@ -53,7 +53,8 @@ __all__ = [
     "injection_matrix", "disturbance_for", "moved_setup", "random_base_frames",
     "LinearisedArm", "linearised_arm_local", "linearised_ratio", "linearised_dc_ratio", "linearised_hinf",
     "ratio_constant_linearised", "cancelling_joint_speed", "perturbed_dh", "perturbed_robots",
-    "InjectionResult",
+    "InjectionResult", "sampled_arm_reference", "SampledRuns", "sampled_batch", "pose_errors", "effort_ratios",
+    "frame_study_linearised", "claim", "record",
 ]
 
 INJECTIONS = ("J+B", "N+Bw", "twist-base", "twist-tool", "joint")
@@ -147,6 +148,15 @@ def disturbance_for(injection, setup=None, *, matched=True):
     the *direction* of the disturbance, not its size (every ratio scales
     linearly with the size).
 
+    Parameters
+    ----------
+    injection : str
+        One of :data:`INJECTIONS`.
+    setup : SectionV, optional
+        Default :func:`dqlib.experiment.section_v`.
+    matched : bool
+        Scale the physical disturbances to ``J^+ B``'s joint-velocity norm at ``theta_d``.
+
     Returns
     -------
     B : numpy.ndarray, shape (8, 1) or (n, 1)
@@ -175,6 +185,15 @@ def moved_setup(base, setup=None, *, move_B=False):
     prescription applied in whatever frame one models in) or is the same
     disturbance seen from the new frame, ``B' = H+(y) B`` (``move_B=True``).
 
+    Parameters
+    ----------
+    base : array_like, shape (8,)
+        The frame ``y``.
+    setup : SectionV, optional
+        Default :func:`dqlib.experiment.section_v`.
+    move_B : bool
+        See above.
+
     Returns
     -------
     dict
@@ -194,7 +213,17 @@ def moved_setup(base, setup=None, *, move_B=False):
 
 
 def random_base_frames(n, seed, translation_scale=0.5):
-    """``n`` seeded random base frames (:func:`dqlib.random_unit`, uniform rotations, translations N(0, scale^2))."""
+    """``n`` seeded random base frames (:func:`dqlib.random_unit`, uniform rotations, translations N(0, scale^2)).
+
+    Parameters
+    ----------
+    n : int
+        Number of frames, >= 1.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    translation_scale : float
+        Standard deviation of each translation coordinate (m).
+    """
     if not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"n must be a positive integer, got {n!r}")
     return algebra.random_unit(np.random.default_rng(seed), size=int(n), translation_scale=translation_scale)
@@ -259,6 +288,10 @@ def linearised_dc_ratio(arm):
     thousands), ``vec e(t) = C A^-1 W omega(t)`` up to a relative error of
     order ``(5 / lambda_min)^2``, so for one disturbance column this is the
     paper's ratio ``int ||e|| / int |omega|`` and the L2 gain.
+
+    Parameters
+    ----------
+    arm : LinearisedArm
     """
     return float(np.linalg.norm(arm.C @ np.linalg.solve(arm.A, arm.W), 2))
 
@@ -269,6 +302,18 @@ def linearised_ratio(arm, amplitude=1.1, frequency=5.0, t1=10.0, n_log=400, dt=1
     Exact solution (eigendecomposition of ``A`` plus the particular solution
     of the cosine), sampled on a grid that resolves the transient
     (log-spaced from 1e-7 s) and then every ``dt``; trapezoid rule.
+
+    Parameters
+    ----------
+    arm : LinearisedArm
+    amplitude, frequency : float
+        ``omega = amplitude cos(frequency t)``.
+    t1 : float
+        Horizon (s).
+    n_log : int
+        Log-spaced samples of the transient.
+    dt : float
+        Uniform sample spacing after it (s).
     """
     from .metrics import noise_to_error_ratio
     from .simulation import error_model_exact
@@ -282,7 +327,14 @@ def linearised_ratio(arm, amplitude=1.1, frequency=5.0, t1=10.0, n_log=400, dt=1
 
 
 def linearised_hinf(arm, n_freq=2000):
-    """H-infinity norm of ``C (sI - A)^-1 W`` (frequency sweep, 1e-3 to 1e3 times the fastest mode)."""
+    """H-infinity norm of ``C (sI - A)^-1 W`` (frequency sweep, 1e-3 to 1e3 times the fastest mode).
+
+    Parameters
+    ----------
+    arm : LinearisedArm
+    n_freq : int
+        Number of frequencies of the sweep.
+    """
     lam = np.linalg.eigvals(arm.A)
     if np.any(lam.real >= 0):
         return math.inf
@@ -298,6 +350,19 @@ def ratio_constant_linearised(injection="J+B", *, setup=None, base=None, move_B=
     Corollary 1's gain is proportional to ``alpha`` (eq. (14)), so ``A`` is
     too and the quasi-static ratio is exactly ``c / alpha`` with ``c = alpha
     ||C A(alpha)^-1 W||``.
+
+    Parameters
+    ----------
+    injection : str
+        One of :data:`INJECTIONS`.
+    setup : SectionV, optional
+        Default :func:`dqlib.experiment.section_v`.
+    base : array_like, shape (8,), optional
+        A base frame (:func:`moved_setup`).
+    move_B : bool
+        See :func:`moved_setup`.
+    alpha : float, optional
+        Default :data:`dqlib.experiment.ALPHA`.
 
     Returns
     -------
@@ -332,6 +397,15 @@ def cancelling_joint_speed(injection="J+B", setup=None, amplitude=None):
 
     Holding ``x_m = x_d`` against ``theta'_w = W omega`` needs ``theta'_c =
     -W omega``; with ``omega = a cos(5 t)`` its peak per joint is ``a |W|``.
+
+    Parameters
+    ----------
+    injection : str
+        One of :data:`INJECTIONS`.
+    setup : SectionV, optional
+        Default :func:`dqlib.experiment.section_v`.
+    amplitude : float, optional
+        Default the Section V amplitude 1.1.
     """
     from .experiment import DISTURBANCE_AMPLITUDE, section_v
 
@@ -346,7 +420,17 @@ def cancelling_joint_speed(injection="J+B", setup=None, amplitude=None):
 
 def perturbed_dh(robot, rng, *, length_sd=1e-3, angle_sd=np.deg2rad(0.1)):
     """One calibration error: ``d`` and ``a`` plus N(0, length_sd^2) (metres), ``theta`` offsets and
-    ``alpha`` plus N(0, angle_sd^2) (radians).  Returns the perturbed table rows (theta, d, a, alpha)."""
+    ``alpha`` plus N(0, angle_sd^2) (radians).  Returns the perturbed table rows (theta, d, a, alpha).
+
+    Parameters
+    ----------
+    robot : SerialManipulator
+    rng : numpy.random.Generator
+    length_sd : float
+        Standard deviation of the length errors (m), >= 0.
+    angle_sd : float
+        Standard deviation of the angle errors (rad), >= 0.
+    """
     length_sd = check_noise_size(length_sd, "length_sd")
     angle_sd = check_noise_size(angle_sd, "angle_sd")
     n = robot.dof
@@ -355,7 +439,18 @@ def perturbed_dh(robot, rng, *, length_sd=1e-3, angle_sd=np.deg2rad(0.1)):
 
 
 def perturbed_robots(robot, n, seed, *, length_sd=1e-3, angle_sd=np.deg2rad(0.1)):
-    """``n`` seeded copies of ``robot`` with calibration errors (:func:`perturbed_dh`): the controller's model."""
+    """``n`` seeded copies of ``robot`` with calibration errors (:func:`perturbed_dh`): the controller's model.
+
+    Parameters
+    ----------
+    robot : SerialManipulator
+    n : int
+        Number of copies.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    length_sd, angle_sd : float
+        As for :func:`perturbed_dh`.
+    """
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(int(n)):
@@ -516,7 +611,13 @@ def sampled_arm_reference(robot, controllers, q0, x_d, B, omega, *, h, t1=None, 
 
 def claim(id, quantity, our_value, *, model, note, paper_section="beyond", status="beyond the paper",
           paper_value=None, tolerance=None, alpha=None, choice=None):
-    """One ledger entry with every field of the agreed schema (``choice`` included)."""
+    """One ledger entry with every field of the agreed schema (``choice`` included).
+
+    Parameters
+    ----------
+    id, quantity, our_value, model, note, paper_section, status, paper_value, tolerance, alpha, choice
+        The ledger fields (see :mod:`dqlib.ledger`).
+    """
     return dict(id=id, paper_section=paper_section, quantity=quantity, paper_value=paper_value,
                 our_value=our_value, tolerance=tolerance, status=status, model=model, alpha=alpha, note=note,
                 choice=choice)
@@ -530,6 +631,11 @@ def record(claims):
     the entries are written unchanged to ``<output_dir>/claims-pending.json``
     (merged by ``id``) so that no number is lost; the integrator removes this
     fallback once INFRA's ledger is merged.
+
+    Parameters
+    ----------
+    claims : list of dict
+        From :func:`claim`.
     """
     import json
 
@@ -611,6 +717,14 @@ def frame_study_linearised(frames, *, alpha=None, injection="J+B", move_B=False,
 def effort_ratios(t, theta_dot_corollary, theta_dot_baseline, *, transient=0.05):
     """Fig. 4's comparisons: the baseline's effort over Corollary 1's, four ways.
 
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+    theta_dot_corollary, theta_dot_baseline : array_like, shape (T, n)
+        The two commands.
+    transient : float
+        Length (s) of the window of ``largest_pointwise``.
+
     Returns
     -------
     dict
@@ -686,6 +800,11 @@ def pose_errors(x, x_d):
     """Position error (m) and rotation error (rad) of poses ``x`` (..., 8) from ``x_d``.
 
     ``||p_d - p_m||`` and the angle of ``r_m* r_d`` (in ``[0, pi]``, either sign of the double cover).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 8)
+    x_d : array_like, shape (8,)
     """
     x = np.asarray(x, dtype=float)
     p = algebra._translation(x) - algebra._translation(np.broadcast_to(x_d, x.shape))
