@@ -72,6 +72,7 @@ except ImportError:                     # the reference simulator (LSODA)
 __all__ = [
     "GAMMA", "ALPHA", "T1", "DT", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY", "PAPER_RATIO", "B",
     "THETA_INIT_DEG", "THETA_DESIRED_DEG", "INJECTIONS", "MODELS", "CPP_EXAMPLE", "CPP_EXAMPLE_ALPHA",
+    "RELATED_JOINT_SPEED_LIMITS", "RELATED_JOINT_SPEED_LIMITS_SOURCE",
     "FAST_PATH", "SectionV", "section_v", "CosineDisturbance", "time_grid", "transient_time_grid",
     "corollary1_design", "corollary1_gain", "theorem1_design", "theorem2_design", "run", "corollary1_run",
     "baseline_run", "noise_to_error_ratio_of", "corollary1_ratio", "baseline_ratio", "alpha_for_ratio",
@@ -106,6 +107,13 @@ MODELS = ("error", "robot", "linearised")
 CPP_EXAMPLE = ("dqrobotics/cpp, trunk/C++/examples/schunk_hinfinitycontrol_example.cpp at commit ddecfcb "
                "(a 7-joint Schunk arm, B = eight ones)")
 CPP_EXAMPLE_ALPHA = 2.0
+
+#: Joint speed limits [rad/s] of a *related* arm, the Comau Smart5 Six, from a public MoveIt configuration
+#: (not the SMART SiX of the paper; no limits of that arm are at hand).
+RELATED_JOINT_SPEED_LIMITS = np.array([2.443, 2.792, 2.967, 7.854, 6.545, 9.6])
+RELATED_JOINT_SPEED_LIMITS.setflags(write=False)
+RELATED_JOINT_SPEED_LIMITS_SOURCE = ("iaslab-unipd/smart5six_moveit_config, config/joint_limits.yaml at commit "
+                                     "e93e9eb (Comau Smart5 Six)")
 
 
 @dataclass(frozen=True)
@@ -347,7 +355,7 @@ def _simulator_supports_injection():
 
 
 def run(design_or_controller, *, model="robot", zero_initial_error=False, injection="J+B", base=None,
-        t_eval=None, disturbance=True, negate_x_d=False, B=None):
+        t_eval=None, disturbance=True, negate_x_d=False, B=None, q0=None):
     """One Section V run of a design, a controller or a gain.
 
     Parameters
@@ -367,6 +375,8 @@ def run(design_or_controller, *, model="robot", zero_initial_error=False, inject
         Target ``-x_d``, the same pose on the other sheet of the double cover.
     B : array_like, optional
         Disturbance matrix; the injection's default (see module notes).
+    q0 : array_like (n,), optional
+        Initial joint angles of a robot run (overrides ``zero_initial_error``).
 
     Returns
     -------
@@ -381,7 +391,8 @@ def run(design_or_controller, *, model="robot", zero_initial_error=False, inject
     x_d = -np.asarray(s.x_d) if negate_x_d else np.asarray(s.x_d)
     if model == "robot":
         controller = _controller(design_or_controller)
-        q0 = s.q_desired if zero_initial_error else s.q_init
+        if q0 is None:
+            q0 = s.q_desired if zero_initial_error else s.q_init
         kwargs = {}
         if injection != "J+B" or _simulator_supports_injection():
             if not _simulator_supports_injection():
