@@ -168,3 +168,15 @@ def test_bad_input(setup):
         st.perturbed_robots(setup.robot, 2, seed=1, angle_sd=np.inf)
     with pytest.raises(ValueError, match="n must be"):
         st.random_base_frames(0, seed=1)
+
+
+def test_reference_sampled_arm_matches_the_compiled_one(setup):
+    # the NumPy reference and SIM's compiled sampled loop are two implementations of the same update
+    closedloop = pytest.importorskip("dqlib.closedloop")
+    design = ex.corollary1_design(ex.ALPHA)
+    lim = st.SMART5_SIX_JOINT_SPEED_LIMITS
+    kw = dict(h=2.5e-4, t1=0.05, delay=1, joint_speed_limit=lim)
+    t, q, e, td = st.sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega, **kw)
+    run = closedloop.simulate_sampled_batch(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega, **kw)
+    np.testing.assert_allclose(run.q[0], q[0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(run.theta_dot[0][:-1], td[0][:-1], rtol=0, atol=1e-8)
