@@ -781,6 +781,9 @@ def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, join
     except ImportError:
         simulate_sampled_batch = None
     if simulate_sampled_batch is not None:
+        q0_arr = np.asarray(q0, dtype=float)
+        if q0_arr.ndim == 2 and not isinstance(controllers, (list, tuple)) and np.ndim(controllers) != 3:
+            controllers = [controllers] * q0_arr.shape[0]     # stack explicitly: N is then unambiguous
         run = simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, h=h, t1=t1, delay=delay,
                                      joint_speed_limit=joint_speed_limit, model_robot=model_robot,
                                      encoder_noise=encoder_noise, seed=seed, injection=injection)
