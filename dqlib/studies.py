@@ -624,34 +624,21 @@ def claim(id, quantity, our_value, *, model, note, paper_section="beyond", statu
 
 
 def record(claims):
-    """Record ``claims`` with :func:`dqlib.ledger.record_claims`.
-
-    Until the ledger with the extended vocabulary (``"beyond the paper"``,
-    ``"depends on a modelling choice"``, the ``choice`` field) is installed,
-    the entries are written unchanged to ``<output_dir>/claims-pending.json``
-    (merged by ``id``) so that no number is lost; the integrator removes this
-    fallback once INFRA's ledger is merged.
+    """Record ``claims`` in the ledger with :func:`dqlib.ledger.record_claims`.
 
     Parameters
     ----------
     claims : list of dict
         From :func:`claim`.
+
+    Returns
+    -------
+    list of dict
+        The entries written.
     """
-    import json
+    from .ledger import record_claims
 
-    from . import ledger
-
-    statuses = getattr(ledger, "STATUSES", ())
-    if "beyond the paper" in statuses and "choice" in getattr(ledger, "FIELDS", ()):
-        return ledger.record_claims(claims)
-    from .plotting import output_dir
-
-    path = output_dir() / "claims-pending.json"
-    merged = {c["id"]: c for c in (json.loads(path.read_text()) if path.exists() else [])}
-    for c in claims:
-        merged[c["id"]] = {k: ledger._plain(v) for k, v in c.items()}
-    path.write_text(json.dumps([merged[k] for k in sorted(merged)], indent=1, ensure_ascii=False) + "\n")
-    return claims
+    return record_claims(claims)
 
 
 # --- page 12: injections and base frames -------------------------------------------------------------
