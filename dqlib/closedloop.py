@@ -532,7 +532,11 @@ def _sampled_checks(h, t1, delay, hold, substeps):
 def _limits(limit, N, n):
     if limit is None:
         return np.full((N, n), np.inf)
-    arr = as_array(limit, "joint_speed_limit", ndim_min=0, check_finite=False)
+    try:                                  # inf is allowed (no limit on that joint), so not as_array
+        arr = np.asarray(limit, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"joint_speed_limit must be numeric (rad/s per joint; inf for no limit), "
+                         f"got {type(limit).__name__}") from exc
     if np.any(np.isnan(arr)) or np.any(arr <= 0):
         raise ValueError("joint_speed_limit must be > 0 (rad/s per joint; inf for no limit), got "
                          f"{arr.min() if arr.size else arr}")
