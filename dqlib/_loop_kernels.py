@@ -121,19 +121,14 @@ def _command(p, w, out):
 
 
 @njit(cache=True)
-def _direction(p, w, out):
-    """``dir(q)`` at the true arm's ``x_t, J_t`` (in ``w``); returns the SVD-fallback count."""
-    mode = p[12]
-    b = p[13]
-    x_t, J_t, A, L, v = w[2], w[3], w[6], w[7], w[9]
+def _direction_from(mode, b, Tinv, x_t, J_t, Ai, L, v, out):
+    """``dir(q)`` from the true arm's ``x_t, J_t`` (array arguments only: no tuple to copy per call)."""
     n = J_t.shape[1]
     if mode == 4:
         for i in range(n):
             out[i] = b[i]
         return 0
     if mode == 1:
-        Tinv = p[11]
-        Ai = w[10]
         matmul_into(Tinv, J_t, Ai)
         for i in range(8):
             s = 0.0
@@ -156,10 +151,26 @@ def _direction(p, w, out):
 
 
 @njit(cache=True)
+def _direction(p, w, out):
+    """``dir(q)`` at the true arm's ``x_t, J_t`` (in ``w``); returns the SVD-fallback count."""
+    return _direction_from(p[12], p[13], p[11], w[2], w[3], w[10], w[7], w[9], out)
+
+
+@njit(cache=True)
 def _rhs(t, q, p, w, f, dirv, cmd):
-    """``f = cmd(q) + cos(freq t) dir(q)``; ``dirv``, ``cmd`` receive the parts.  Returns (finite, fallbacks)."""
-    ok = _chains(q, q, p, w, True)
-    used = _command(p, w, cmd) + _direction(p, w, dirv)
+    """``f = cmd(q) + cos(freq t) dir(q)``; ``dirv``, ``cmd`` receive the parts.  Returns (finite, fallbacks).
+
+    The tuples are unpacked here once and the pieces called with arrays only (a call with the
+    tuples costs ~0.3 us, as much as the chain).
+    """
+    frames, tmp, x_t, J_t, x_c, J_c, A, L, v, v2, Ai = w
+    ok = _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
+    if p[6]:
+        used = law_into(x_t, J_t, p[7], p[8], p[9], A, L, v, cmd, MAX_NORMAL_COND)
+    else:
+        ok = _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True) and ok
+        used = law_into(x_c, J_c, p[7], p[8], p[9], A, L, v, cmd, MAX_NORMAL_COND)
+    used += _direction_from(p[12], p[13], p[11], x_t, J_t, Ai, L, v2, dirv)
     c = math.cos(p[14] * t)
     for i in range(q.shape[0]):
         f[i] = cmd[i] + c * dirv[i]
@@ -223,7 +234,7 @@ def _jacobian(t, q, f0, p, w, Jm, mode):
     if mode == 1:
         # w holds x, J at q from the last _rhs(t, q) call
         A, L = w[6], w[7]
-        matmul_into(p[8], w[5], A)
+        matmul_into(p[8], w[3] if p[6] else w[5], A)
         R = p[10] @ (p[8] @ w[3])
         col = np.empty(n)
         if factor_normal(A, L, MAX_NORMAL_COND):
