@@ -176,11 +176,13 @@ def _rhs(t, q, p, w, f, dirv, cmd):
     tuples costs ~0.3 us, as much as the chain).
     """
     frames, tmp, x_t, J_t, x_c, J_c, A, L, v, v2, Ai = w
-    ok = _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
+    _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
+    ok = _finite(x_t)
     if p[6]:
         used = law_into(x_t, J_t, p[7], p[8], p[9], A, L, v, cmd, MAX_NORMAL_COND)
     else:
-        ok = _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True) and ok
+        _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+        ok = _finite(x_c) and ok
         used = law_into(x_c, J_c, p[7], p[8], p[9], A, L, v, cmd, MAX_NORMAL_COND)
     used += _direction_from(p[12], p[13], p[11], x_t, J_t, Ai, L, v2, dirv)
     c = math.cos(p[14] * t)

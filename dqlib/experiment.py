@@ -25,8 +25,8 @@ and defaults to ``ALPHA**2``, so that ``theorem2_design(M="sigma_hat")`` *is*
 
 *Models.*  ``model="error"`` is eq. (8) closed with ``N N^+ = I``
 (``e' = -K e - B_w omega``, exact solution); ``model="robot"`` is the arm in
-the loop (``dqlib.simulate_robot`` or, when SIM's compiled loop is installed,
-``dqlib.closedloop.simulate_robot_fast``: the switch is :data:`FAST_PATH`);
+the loop (the compiled :func:`dqlib.closedloop.simulate_robot_fast`, checked
+against the reference :func:`dqlib.simulate_robot` in the tests);
 ``model="linearised"`` is the arm linearised at ``theta_d`` in the invariant
 error coordinates, ``e' = -A e - B_eff omega`` (:func:`linearised_arm`).
 
@@ -62,18 +62,13 @@ from .error import disturbance_gain, error_jacobian, invariant_error
 from .kinematics import SerialManipulator
 from .robots import THETA_DESIRED_DEG, THETA_INIT_DEG, comau_smart_six
 
-try:                                    # SIM's compiled closed loop, when it is installed
-    from .closedloop import simulate_robot_fast as _simulate_robot
-    FAST_PATH = True
-except ImportError:                     # the reference simulator (LSODA)
-    from .simulation import simulate_robot as _simulate_robot
-    FAST_PATH = False
+from .closedloop import simulate_robot_fast as _simulate_robot
 
 __all__ = [
     "GAMMA", "ALPHA", "T1", "DT", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY", "PAPER_RATIO", "B",
     "THETA_INIT_DEG", "THETA_DESIRED_DEG", "INJECTIONS", "MODELS", "CPP_EXAMPLE", "CPP_EXAMPLE_ALPHA",
     "RELATED_JOINT_SPEED_LIMITS", "RELATED_JOINT_SPEED_LIMITS_SOURCE",
-    "FAST_PATH", "SectionV", "section_v", "CosineDisturbance", "time_grid", "transient_time_grid",
+    "SectionV", "section_v", "CosineDisturbance", "time_grid", "transient_time_grid",
     "corollary1_design", "corollary1_gain", "theorem1_design", "theorem2_design", "run", "corollary1_run",
     "baseline_run", "noise_to_error_ratio_of", "corollary1_ratio", "baseline_ratio", "alpha_for_ratio",
     "matched_baseline_gain", "disturbance_map", "linearised_arm", "ratio_constant", "gamma_violation_alpha",
