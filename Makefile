@@ -21,11 +21,13 @@ JB_ENV := PYTHONWARNINGS=error::RuntimeWarning
 CHECK_BUILT := $(BIN)/python tools/check_outputs.py --fresh $(BUILD)/jupyter_execute
 OUTPUTS := $(BUILD)/outputs
 
-# Numbers must not drift with the machine: one BLAS/OpenMP thread, no GUI backend.
+# Numbers must not drift with the machine: one BLAS/OpenMP thread, no GUI backend. numba's batched closed-loop
+# kernels may use two threads: each run is computed whole by one thread, so results do not depend on the count
+# (tests/test_closedloop.py checks 1 against 2 bit for bit).
 export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
-export NUMBA_NUM_THREADS := 1
+export NUMBA_NUM_THREADS := 2
 export MPLBACKEND := Agg
 export PYTHONHASHSEED := 0
 export PYDEVD_DISABLE_FILE_VALIDATION := 1

@@ -30,7 +30,7 @@ _DETERMINISTIC_ENV = {
     "OMP_NUM_THREADS": "1",
     "OPENBLAS_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
-    "NUMBA_NUM_THREADS": "1",
+    "NUMBA_NUM_THREADS": "2",   # batched loops only; a run is computed by one thread (results independent of it)
     "MPLBACKEND": "Agg",
     "PYDEVD_DISABLE_FILE_VALIDATION": "1",
 }

@@ -32,10 +32,11 @@ Using both cores
 ----------------
 ``threads=None`` uses numba's current thread count (``numba.get_num_threads()``),
 which is at most the ``NUMBA_NUM_THREADS`` the process started with; the
-companion's Makefile and ``conftest.py`` set ``NUMBA_NUM_THREADS=1``.  Start
-Python with ``NUMBA_NUM_THREADS=2`` (or unset) and pass ``threads=2`` (or
-``None``) to use both cores of this machine; ``threads`` above the start-up
-limit is capped at it (``info["threads"]`` says what was used).
+companion's Makefile and ``conftest.py`` set ``NUMBA_NUM_THREADS=2``, so a
+batch uses both cores of a 2-core machine.  Each run is integrated whole by
+one thread, so the results do not depend on the thread count (a test compares
+1 and 2 threads bit for bit); ``threads`` above the start-up limit is capped
+at it (``info["threads"]`` says what was used).
 """
 
 from dataclasses import dataclass, field
