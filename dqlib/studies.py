@@ -24,17 +24,16 @@ arm somehow.  The injections studied here (the names of the simulators'
 ``"joint"``
     ``B`` is ``(n, m)``: ``W = B``, a joint-velocity disturbance.
 
-The functions ending in ``_linearised`` are analyses of the arm linearised at
-``theta_d`` (``q = theta_d + delta``; ``vec e = -N delta + O(delta^2)``)::
+The functions ending in ``_linearised`` analyse the arm linearised at
+``theta_d`` (``q = theta_d + delta``; ``vec e = -N delta + O(delta^2)``), in
+the invariant error coordinates of :func:`dqlib.experiment.linearised_arm`::
 
-    delta' = A delta + W omega,  e = -N delta,
-    A = -N^+ K N  (H-infinity law),  A = -k J^+ J = -k I  (baseline [11]),
+    e' = -A e - B_eff omega,  A = N (T J)^+ K T J N^+ + (I - N N^+),  B_eff = N W,
 
-with ``N``, ``J``, ``W`` at ``theta_d``.  They are this module's own small
-implementation (pure linear algebra, no simulation): SECTV's
-``dqlib.experiment.linearised_arm`` / ``ratio_constant`` are the single source
-of Section V's numbers, and the integrator may dedupe.  The simulated studies
-call SIM's batched simulators (``dqlib.closedloop``) when they are available.
+with ``N``, ``J``, ``W`` at ``theta_d`` (``A`` has the eigenvalues of the
+``6 x 6`` ``N^+ K N`` the arm feels, plus 1 twice on the two directions outside
+``range(N)``, which ``B_eff`` never excites).  The simulated studies run the
+compiled batched simulators of :mod:`dqlib.closedloop`.
 """
 
 from dataclasses import dataclass, field
@@ -51,9 +50,9 @@ from .sampled_data import check_delay, check_joint_speed_limits, check_noise_siz
 __all__ = [
     "INJECTIONS", "SMART5_SIX_JOINT_SPEED_LIMITS", "JOINT_LIMITS_SOURCE", "twist", "TWIST_ONES",
     "injection_matrix", "disturbance_for", "moved_setup", "random_base_frames",
-    "LinearisedArm", "linearised_arm_local", "linearised_ratio", "linearised_dc_ratio", "linearised_hinf",
+    "linearised_ratio", "linearised_dc_ratio", "linearised_hinf",
     "ratio_constant_linearised", "cancelling_joint_speed", "perturbed_dh", "perturbed_robots",
-    "InjectionResult", "sampled_arm_reference", "SampledRuns", "sampled_batch", "pose_errors", "effort_ratios",
+    "InjectionResult", "SampledRuns", "sampled_batch", "pose_errors", "effort_ratios",
     "frame_study_linearised", "claim", "record",
 ]
 
@@ -229,71 +228,23 @@ def random_base_frames(n, seed, translation_scale=0.5):
     return algebra.random_unit(np.random.default_rng(seed), size=int(n), translation_scale=translation_scale)
 
 
-# --- the arm linearised at theta_d (own implementation; SECTV's experiment.linearised_arm is the reference) ---
-
-@dataclass(frozen=True, eq=False)
-class LinearisedArm:
-    """``delta' = A delta + W omega``, ``vec e = C delta`` (the arm linearised at ``theta_d``).
-
-    Attributes
-    ----------
-    A : (n, n)   W : (n, m)   C : (8, n) ``= -N``   N, J : at ``theta_d``
-    """
-
-    A: np.ndarray
-    W: np.ndarray
-    C: np.ndarray
-    N: np.ndarray
-    J: np.ndarray
-
-
-def linearised_arm_local(controller, robot, q_d, x_d, W):
-    """The arm linearised at ``q_d`` (``fkm(q_d) = x_d``) under ``controller`` and the injection ``W``.
-
-    For the H-infinity law ``theta' = N^+ K vec e`` with ``vec e = -N delta``
-    to first order, ``A = -N^+ K N``; for the baseline [11] ``theta' = k J^+
-    vec(x_d - x_m) = -k J^+ J delta``, ``A = -k J^+ J``.
-
-    Parameters
-    ----------
-    controller : HInfController, BaselineController, Design or (8, 8) gain
-    robot : SerialManipulator
-    q_d : array_like, shape (n,)
-    x_d : array_like, shape (8,)
-    W : array_like, shape (n, m)
-        From :func:`injection_matrix`.
-
-    Returns
-    -------
-    LinearisedArm
-    """
-    x, J = robot.fkm_and_jacobian(np.asarray(q_d, dtype=float))
-    if np.abs(x - np.asarray(x_d)).max() > 1e-9:
-        raise ValueError("q_d must be a configuration with fkm(q_d) = x_d")
-    N = error_jacobian(x_d, J)
-    W = _as_B(W, robot.dof, "W")
-    if hasattr(controller, "k") and not hasattr(controller, "K"):
-        A = -controller.k * (np.linalg.pinv(J) @ J)
-    else:
-        K = getattr(controller, "K", controller)
-        K = as_array(K, "K", ndim_min=2)
-        A = -np.linalg.pinv(N) @ K @ N
-    return LinearisedArm(A=A, W=W, C=-N, N=N, J=J)
-
+# --- the arm linearised at theta_d: dqlib.experiment.linearised_arm, analysed -----------------------------
 
 def linearised_dc_ratio(arm):
-    """``||C A^-1 W||_2``: the quasi-static gain from ``omega`` to ``vec e``.
+    """``||A^-1 B_eff||_2``: the quasi-static gain from ``omega`` to ``vec e``.
 
     For a disturbance far below the loop's bandwidth (5 rad/s against
-    thousands), ``vec e(t) = C A^-1 W omega(t)`` up to a relative error of
+    thousands), ``vec e(t) = -A^-1 B_eff omega(t)`` up to a relative error of
     order ``(5 / lambda_min)^2``, so for one disturbance column this is the
     paper's ratio ``int ||e|| / int |omega|`` and the L2 gain.
 
     Parameters
     ----------
-    arm : LinearisedArm
+    arm : tuple (A, B_eff)
+        From :func:`dqlib.experiment.linearised_arm` (``e' = -A e - B_eff omega``).
     """
-    return float(np.linalg.norm(arm.C @ np.linalg.solve(arm.A, arm.W), 2))
+    A, B_eff = arm
+    return float(np.linalg.norm(np.linalg.solve(A, B_eff), 2))
 
 
 def linearised_ratio(arm, amplitude=1.1, frequency=5.0, t1=10.0, n_log=400, dt=1e-3):
@@ -305,7 +256,8 @@ def linearised_ratio(arm, amplitude=1.1, frequency=5.0, t1=10.0, n_log=400, dt=1
 
     Parameters
     ----------
-    arm : LinearisedArm
+    arm : tuple (A, B_eff)
+        From :func:`dqlib.experiment.linearised_arm` (``e' = -A e - B_eff omega``).
     amplitude, frequency : float
         ``omega = amplitude cos(frequency t)``.
     t1 : float
@@ -318,45 +270,44 @@ def linearised_ratio(arm, amplitude=1.1, frequency=5.0, t1=10.0, n_log=400, dt=1
     from .metrics import noise_to_error_ratio
     from .simulation import error_model_exact
 
+    A, B_eff = arm
     t = np.unique(np.concatenate([[0.0], np.geomspace(1e-7, 0.1, n_log), np.arange(0.0, t1 + dt / 2, dt)]))
-    # delta' = A delta + W a cos(wt)  is  e' = -K e - Bw a cos(w t) with K = -A, Bw = -W
-    delta = error_model_exact(-arm.A, -arm.W, amplitude, frequency, t, np.zeros(arm.A.shape[0]))
-    e = delta @ arm.C.T
-    w = np.outer(amplitude * np.cos(frequency * t), np.ones(arm.W.shape[1]))
+    e = error_model_exact(A, B_eff, amplitude, frequency, t, np.zeros(A.shape[0]))
+    w = np.outer(amplitude * np.cos(frequency * t), np.ones(B_eff.shape[1]))
     return noise_to_error_ratio(t, e, w)
 
 
 def linearised_hinf(arm, n_freq=2000):
-    """H-infinity norm of ``C (sI - A)^-1 W`` (frequency sweep, 1e-3 to 1e3 times the fastest mode).
+    """H-infinity norm of ``(sI + A)^-1 B_eff`` (frequency sweep, 1e-3 to 1e3 times the fastest mode).
 
     Parameters
     ----------
-    arm : LinearisedArm
+    arm : tuple (A, B_eff)
+        From :func:`dqlib.experiment.linearised_arm` (``e' = -A e - B_eff omega``).
     n_freq : int
         Number of frequencies of the sweep.
     """
-    lam = np.linalg.eigvals(arm.A)
-    if np.any(lam.real >= 0):
+    A, B_eff = arm
+    lam = np.linalg.eigvals(A)
+    if np.any(lam.real <= 0):
         return math.inf
     rho = float(np.abs(lam).max())
     ws = np.concatenate([[0.0], np.logspace(-3, np.log10(1e3 * rho), n_freq)])
-    I = np.eye(arm.A.shape[0])
-    return float(max(np.linalg.norm(arm.C @ np.linalg.solve(1j * w * I - arm.A, arm.W), 2) for w in ws))
+    I = np.eye(A.shape[0])
+    return float(max(np.linalg.norm(np.linalg.solve(1j * w * I + A, B_eff), 2) for w in ws))
 
 
-def ratio_constant_linearised(injection="J+B", *, setup=None, base=None, move_B=False, alpha=None):
+def ratio_constant_linearised(injection="J+B", *, base=None, move_B=False, alpha=None):
     """``c`` in ``ratio = c / alpha`` for Corollary 1 on the arm linearised at ``theta_d``.
 
     Corollary 1's gain is proportional to ``alpha`` (eq. (14)), so ``A`` is
     too and the quasi-static ratio is exactly ``c / alpha`` with ``c = alpha
-    ||C A(alpha)^-1 W||``.
+    ||A(alpha)^-1 B_eff||`` (``A``, ``B_eff`` from :func:`dqlib.experiment.linearised_arm`).
 
     Parameters
     ----------
     injection : str
         One of :data:`INJECTIONS`.
-    setup : SectionV, optional
-        Default :func:`dqlib.experiment.section_v`.
     base : array_like, shape (8,), optional
         A base frame (:func:`moved_setup`).
     move_B : bool
@@ -370,12 +321,13 @@ def ratio_constant_linearised(injection="J+B", *, setup=None, base=None, move_B=
         ``c`` (quasi-static), ``c_hinf`` (``alpha`` times the linearised
         H-infinity norm), ``alpha_for_0.0013 = c / 0.0013``,
         ``gamma_violation_alpha = c_hinf / gamma`` (below it the linearised arm's
-        attenuation exceeds ``gamma``), ``W_norm``, ``Bw`` (the design's).
+        attenuation exceeds ``gamma``), ``W_norm`` (of the injected joint velocity ``W`` at ``theta_d``), ``arm``
+        (``(A, B_eff)``), ``alpha``.
     """
     from .designs import closed_form_gain
-    from .experiment import ALPHA, GAMMA, section_v
+    from .experiment import ALPHA, GAMMA, linearised_arm, section_v
 
-    s = section_v() if setup is None else setup
+    s = section_v()
     a = ALPHA if alpha is None else alpha
     if base is None:
         robot, x_d, B8, Bw = s.robot, s.x_d, s.B, s.Bw
@@ -385,7 +337,7 @@ def ratio_constant_linearised(injection="J+B", *, setup=None, base=None, move_B=
     B_inj = B8 if injection in ("J+B", "N+Bw") else disturbance_for(injection, s)[0]
     W = injection_matrix(robot, s.q_desired, x_d, B_inj, injection)
     design = closed_form_gain(Bw, GAMMA, a)
-    arm = linearised_arm_local(design.K, robot, s.q_desired, x_d, W)
+    arm = linearised_arm(design.K, injection=injection, base=base, B=B_inj)
     c = a * linearised_dc_ratio(arm)
     c_hinf = a * linearised_hinf(arm)
     return {"c": c, "c_hinf": c_hinf, "alpha_for_0.0013": c / 0.0013, "gamma_violation_alpha": c_hinf / GAMMA,
@@ -472,141 +424,6 @@ class InjectionResult:
     effort: dict = field(default_factory=dict)
 
 
-# --- a small sampled-loop simulator of the arm (reference implementation; SIM's
-# --- dqlib.closedloop.simulate_sampled_batch is the fast one, the integrator may dedupe) -------------------
-
-def _law_arrays(controllers, x_d, n_runs):
-    """Stack ``(T, K)`` of each controller (``theta' = (T J)^+ K T (x_d - x)``) as (N, 8, 8) arrays."""
-    from .controllers import BaselineController, HInfController
-
-    if not isinstance(controllers, (list, tuple)):
-        controllers = [controllers] * n_runs
-    if len(controllers) != n_runs:
-        raise ValueError(f"got {len(controllers)} controllers for {n_runs} runs")
-    Ts, Ks = [], []
-    for c in controllers:
-        if not hasattr(c, "law_matrices"):
-            c = HInfController(c)
-        T, K = c.law_matrices(x_d)
-        Ts.append(T)
-        Ks.append(K)
-    return np.array(Ts), np.array(Ks)
-
-
-def sampled_arm_reference(robot, controllers, q0, x_d, B, omega, *, h, t1=None, steps=None, delay=0,
-                          injection="J+B", joint_speed_limit=None, n_runs=None):
-    """The arm under a digital controller: ``theta_{k+1} = theta_k + h (sat(theta'_c(k - d)) + W(theta_k) omega_k)``.
-
-    A plain NumPy reference of SIM's ``simulate_sampled_batch`` (Euler hold, one true arm, no model error):
-    the command computed from the pose measured at ``t_{k-d}`` is applied, clipped per joint to
-    ``joint_speed_limit``, over ``[t_k, t_k + h)``; the disturbance's joint velocity ``W(theta_k) omega(t_k)``
-    (:func:`injection_matrix`) is added.
-
-    Parameters
-    ----------
-    robot : SerialManipulator
-    controllers : controller, Design, (8, 8) gain, or a list of them (one per run)
-    q0 : array_like, shape (n,) or (N, n)
-    x_d : array_like, shape (8,)
-    B : array_like
-        As for :func:`injection_matrix`.
-    omega : callable ``t -> (m,)`` or None
-    h : float or array_like (N,)
-        Period (s), > 0; one per run is allowed when ``omega`` is None.
-    t1 : float, optional
-        Final time (s), > 0; or give ``steps``, the number of periods.
-    delay : int
-        Delay in periods, >= 0.
-    injection : str
-    joint_speed_limit : array_like (n,) or float, optional
-        Per-joint limits (rad/s), > 0.
-
-    Returns
-    -------
-    t : (T,) or (N, T)   q : (N, T, n)   e : (N, T, 8)   theta_dot : (N, T, n) applied commands (after
-    clipping)
-    """
-    if np.ndim(h) == 0:
-        h = check_period(h)
-    else:
-        h = np.array([check_period(v) for v in np.asarray(h, dtype=float)])
-        if omega is not None:
-            raise ValueError("one period per run (h of shape (N,)) needs omega=None")
-    if steps is None:
-        if t1 is None:
-            raise ValueError("give t1 or steps")
-        steps = int(math.floor(check_period(t1, "t1") / np.max(h) + 1e-9))
-    if not (isinstance(steps, (int, np.integer)) and steps >= 1):
-        raise ValueError(f"steps must be a positive integer, got {steps!r}")
-    d = check_delay(delay)
-    _check_injection(injection)
-    n = robot.dof
-    q0 = as_array(q0, "q0")
-    if q0.ndim == 1:
-        N_runs = n_runs or (len(controllers) if isinstance(controllers, (list, tuple)) else 1)
-        q0 = np.tile(q0, (N_runs, 1))
-    N_runs = q0.shape[0]
-    h_col = np.broadcast_to(np.asarray(h, dtype=float), (N_runs,))[:, None]
-    if joint_speed_limit is None:
-        lim = None
-    elif np.ndim(joint_speed_limit) == 2:
-        lim = np.array([check_joint_speed_limits(row, n) for row in np.asarray(joint_speed_limit, dtype=float)])
-        if lim.shape[0] != N_runs:
-            raise ValueError(f"joint_speed_limit of shape (N, n) must have N = {N_runs} rows, got {lim.shape}")
-    else:
-        lim = check_joint_speed_limits(joint_speed_limit, n)
-    x_d = np.asarray(x_d, dtype=float)
-    T, K = _law_arrays(controllers, x_d, N_runs)
-    t = h * np.arange(steps + 1) if np.ndim(h) == 0 else h[:, None] * np.arange(steps + 1)
-    Bm = _as_B(B, n if injection == "joint" else 8)
-    q = np.empty((N_runs, steps + 1, n))
-    e = np.empty((N_runs, steps + 1, 8))
-    td = np.zeros((N_runs, steps + 1, n))
-    q[:, 0] = q0
-    history = []
-    C8 = np.asarray(getattr(algebra, "C8_DIAG", None) if hasattr(algebra, "C8_DIAG") else algebra._C8_DIAG)
-    Tinv_e = algebra._haminus8(x_d) * C8[None, :]
-    for k in range(steps + 1):
-        x, J = robot.fkm_and_jacobian(q[:, k])
-        e[:, k] = (x_d - x) @ Tinv_e.T
-        if k == steps:
-            break
-        A = T @ J
-        rhs = (K @ (T @ (x_d - x)[..., None]))
-        At = np.swapaxes(A, 1, 2)
-        cmd = np.linalg.solve(At @ A, At @ rhs)[..., 0]
-        history.append(cmd)
-        applied = history[k - d] if k >= d else np.zeros_like(cmd)
-        if lim is not None:
-            applied = np.clip(applied, -lim, lim)
-        td[:, k] = applied
-        w = np.zeros(Bm.shape[1]) if omega is None else np.atleast_1d(np.asarray(omega(k * h), dtype=float))
-        if injection == "joint":
-            dist = np.broadcast_to(Bm @ w, (N_runs, n))
-        else:
-            v = Bm @ w
-            if injection == "J+B":
-                rhs_w = np.broadcast_to(v, (N_runs, 8))
-            elif injection == "N+Bw":
-                Nmat = Tinv_e @ J
-                Bw = Tinv_e @ v
-                Nt = np.swapaxes(Nmat, 1, 2)
-                dist = np.linalg.solve(Nt @ Nmat, Nt @ np.broadcast_to(Bw, (N_runs, 8))[..., None])[..., 0]
-            elif injection == "twist-base":
-                rhs_w = 0.5 * algebra._mul(np.broadcast_to(v, x.shape), x)
-            else:
-                rhs_w = 0.5 * algebra._mul(x, np.broadcast_to(v, x.shape))
-            if injection != "N+Bw":
-                Jt = np.swapaxes(J, 1, 2)
-                dist = np.linalg.solve(Jt @ J, Jt @ rhs_w[..., None])[..., 0]
-        q[:, k + 1] = q[:, k] + h_col * (applied + dist)
-        if not np.all(np.isfinite(q[:, k + 1])):
-            q[:, k + 1:] = np.nan
-            e[:, k + 1:] = np.nan
-            break
-    return t, q, e, td
-
-
 # --- the ledger -------------------------------------------------------------------------------------
 
 def claim(id, quantity, our_value, *, model, note, paper_section="beyond", status="beyond the paper",
@@ -648,7 +465,7 @@ def frame_study_linearised(frames, *, alpha=None, injection="J+B", move_B=False,
 
     In the frame ``y`` the arm's pose and Jacobian are ``y x`` and ``H+(y) J`` (the same joints), so
     ``N = H-(y x_d) C8 H+(y) J`` is the original ``N`` (Section IV-A) and only the disturbance and the
-    design change: ``B`` is eight ones in the new frame (``move_B=False``, SECTV's convention) or the same
+    design change: ``B`` is eight ones in the new frame (``move_B=False``, :mod:`dqlib.experiment`'s convention) or the same
     physical disturbance ``H+(y) B`` (``move_B=True``, then ``B_w`` and the design do not change and only
     the injection can; a base-frame twist is then ``Ad(y) xi = y xi y*``); ``B_w = H-(y x_d) C8 B``, ``K`` Corollary 1's gain for it, ``W`` the injection at
     ``theta_d`` in that frame.  ``c = alpha ||N (N^+ K N)^-1 W||`` (:func:`linearised_dc_ratio`).
@@ -743,47 +560,34 @@ class SampledRuns:
 
 def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, joint_speed_limit=None,
                   injection="J+B", model_robot=None, encoder_noise=0.0, seed=None):
-    """Sampled-data runs of the arm: SIM's ``dqlib.closedloop.simulate_sampled_batch`` when it is installed,
-    else :func:`sampled_arm_reference` (no model error or encoder noise there).
+    """Sampled-data runs of the arm with :func:`dqlib.closedloop.simulate_sampled_batch` (Euler hold).
 
-    Parameters are those of ``simulate_sampled_batch`` (Euler hold); see :func:`sampled_arm_reference`.
-    Bad input (``h <= 0``, a negative or non-integer ``delay``, limits ``<= 0``, a non-finite or negative
-    ``encoder_noise``) raises ``ValueError`` before anything runs.
+    Parameters are those of ``simulate_sampled_batch``; one controller with a stack of ``q0`` (N, n) is
+    repeated for the N runs.  Bad input (``h <= 0``, a negative or non-integer ``delay``, limits
+    ``<= 0``, a non-finite or negative ``encoder_noise``) raises ``ValueError`` before anything runs.
 
     Returns
     -------
     SampledRuns
     """
+    from .closedloop import simulate_sampled_batch
+
     check_period(h)
     check_period(t1, "t1")
     check_delay(delay)
     if joint_speed_limit is not None:
         lim = np.asarray(joint_speed_limit, dtype=float)
         check_joint_speed_limits(lim.reshape(-1), None)
-    noise = np.asarray(encoder_noise, dtype=float)
-    for v in noise.reshape(-1):
+    for v in np.asarray(encoder_noise, dtype=float).reshape(-1):
         check_noise_size(v)
-    try:
-        from .closedloop import simulate_sampled_batch
-    except ImportError:
-        simulate_sampled_batch = None
-    if simulate_sampled_batch is not None:
-        q0_arr = np.asarray(q0, dtype=float)
-        if q0_arr.ndim == 2 and not isinstance(controllers, (list, tuple)) and np.ndim(controllers) != 3:
-            controllers = [controllers] * q0_arr.shape[0]     # stack explicitly: N is then unambiguous
-        run = simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, h=h, t1=t1, delay=delay,
-                                     joint_speed_limit=joint_speed_limit, model_robot=model_robot,
-                                     encoder_noise=encoder_noise, seed=seed, injection=injection)
-        return SampledRuns(t=run.t, q=run.q, e=run.e, theta_dot=run.theta_dot, diverged=run.info["diverged"],
-                           backend="dqlib.closedloop.simulate_sampled_batch")
-    if model_robot is not None or np.any(noise > 0):
-        raise NotImplementedError("model error and encoder noise need dqlib.closedloop.simulate_sampled_batch")
-    if np.ndim(x_d) == 2:
-        raise NotImplementedError("one x_d per run needs dqlib.closedloop.simulate_sampled_batch")
-    t, q, e, td = sampled_arm_reference(robot, controllers, q0, x_d, B, omega, h=h, t1=t1, delay=delay,
-                                        injection=injection, joint_speed_limit=joint_speed_limit)
-    diverged = np.flatnonzero(~np.all(np.isfinite(q[:, -1]), axis=1))
-    return SampledRuns(t=t, q=q, e=e, theta_dot=td, diverged=diverged, backend="dqlib.studies.sampled_arm_reference")
+    q0_arr = np.asarray(q0, dtype=float)
+    if q0_arr.ndim == 2 and not isinstance(controllers, (list, tuple)) and np.ndim(controllers) != 3:
+        controllers = [controllers] * q0_arr.shape[0]     # stack explicitly: N is then unambiguous
+    run = simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, h=h, t1=t1, delay=delay,
+                                 joint_speed_limit=joint_speed_limit, model_robot=model_robot,
+                                 encoder_noise=encoder_noise, seed=seed, injection=injection)
+    return SampledRuns(t=run.t, q=run.q, e=run.e, theta_dot=run.theta_dot, diverged=run.info["diverged"],
+                       backend="dqlib.closedloop.simulate_sampled_batch")
 
 
 def pose_errors(x, x_d):

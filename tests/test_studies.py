@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 import dqlib
-from dqlib import algebra, experiment as ex, sampled_data as sd, studies as st
+from dqlib import algebra, closedloop, experiment as ex, sampled_data as sd, studies as st
+
+from reference_sampled import sampled_arm_reference
 
 
 @pytest.fixture(scope="module")
@@ -76,10 +78,9 @@ def test_frame_invariance_of_geometric_disturbances():
 
 def test_sampled_arm_matches_the_linearised_limit(setup):
     design = ex.corollary1_design(ex.ALPHA)
-    arm = st.linearised_arm_local(design, setup.robot, setup.q_desired, setup.x_d, np.zeros((6, 1)))
-    h_star = sd.stability_limit(-arm.A)
+    h_star = sd.stability_limit(ex.linearised_arm(design)[0])
     q0 = np.asarray(setup.q_desired) + 1e-4
-    t, q, e, _ = st.sampled_arm_reference(setup.robot, [design, design], np.tile(q0, (2, 1)), setup.x_d, setup.B,
+    t, q, e, _ = sampled_arm_reference(setup.robot, [design, design], np.tile(q0, (2, 1)), setup.x_d, setup.B,
                                           None, h=np.array([0.99, 1.01]) * h_star, steps=1500)
     ratio = np.linalg.norm(e[:, -1], axis=1) / np.linalg.norm(e[:, 0], axis=1)
     assert ratio[0] < 1 < ratio[1]
@@ -88,7 +89,7 @@ def test_sampled_arm_matches_the_linearised_limit(setup):
 def test_sampled_arm_small_h_approaches_the_continuous_ratio(setup):
     # at 20 kHz the sampled Corollary 1 loop gives the continuous-time linearised ratio to 1 %
     design = ex.corollary1_design(ex.ALPHA)
-    t, q, e, _ = st.sampled_arm_reference(setup.robot, design, setup.q_desired, setup.x_d, setup.B, setup.omega,
+    t, q, e, _ = sampled_arm_reference(setup.robot, design, setup.q_desired, setup.x_d, setup.B, setup.omega,
                                           h=5e-5, t1=2.0)
     w = 1.1 * np.cos(5 * t)
     ratio = dqlib.noise_to_error_ratio(t, e[0], w)
@@ -98,7 +99,7 @@ def test_sampled_arm_small_h_approaches_the_continuous_ratio(setup):
 def test_saturation_clips_every_command(setup):
     lim = 0.5 * st.SMART5_SIX_JOINT_SPEED_LIMITS
     design = ex.corollary1_design(ex.ALPHA)
-    t, q, e, td = st.sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega,
+    t, q, e, td = sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega,
                                            h=2.5e-4, t1=0.05, joint_speed_limit=lim)
     assert np.all(np.abs(td) <= lim + 1e-15)
     assert np.any(np.isclose(np.abs(td[0, 0]), lim))
@@ -107,8 +108,8 @@ def test_saturation_clips_every_command(setup):
 def test_delay_shifts_the_commands(setup):
     design = ex.corollary1_design(ex.ALPHA)
     kw = dict(h=2.5e-4, t1=0.01)
-    _, _, _, td0 = st.sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, None, **kw)
-    _, _, _, td2 = st.sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, None, delay=2, **kw)
+    _, _, _, td0 = sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, None, **kw)
+    _, _, _, td2 = sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, None, delay=2, **kw)
     assert np.all(td2[0, :2] == 0)
     np.testing.assert_allclose(td2[0, 2], td0[0, 0])
 
@@ -171,12 +172,11 @@ def test_bad_input(setup):
 
 
 def test_reference_sampled_arm_matches_the_compiled_one(setup):
-    # the NumPy reference and SIM's compiled sampled loop are two implementations of the same update
-    closedloop = pytest.importorskip("dqlib.closedloop")
+    # the NumPy reference and the compiled sampled loop are two implementations of the same update
     design = ex.corollary1_design(ex.ALPHA)
     lim = st.SMART5_SIX_JOINT_SPEED_LIMITS
     kw = dict(h=2.5e-4, t1=0.05, delay=1, joint_speed_limit=lim)
-    t, q, e, td = st.sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega, **kw)
+    t, q, e, td = sampled_arm_reference(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega, **kw)
     run = closedloop.simulate_sampled_batch(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega, **kw)
     np.testing.assert_allclose(run.q[0], q[0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(run.theta_dot[0][:-1], td[0][:-1], rtol=0, atol=1e-8)
