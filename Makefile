@@ -139,7 +139,7 @@ test-browser: $(STAMP)
 	@$(BIN)/python tests/browser/check_book.py $(BUILD)/html --screenshots $(BUILD)/screenshots
 
 # ---------------------------------------------------------------------------------------------------------
-# The whole book as one A4 PDF (PUB): a single-HTML build from the stored notebook outputs (the ones nbval
+# The whole book as one A4 PDF: a single-HTML build from the stored notebook outputs (the ones nbval
 # checks), printed by headless Debian Chromium through Playwright (tools/build_pdf.py, offline). The PDF is
 # copied next to the HTML book, whose intro links to it. `make book` ends with this target.
 PDF := $(BUILD)/pdf/companion.pdf

@@ -34,9 +34,9 @@ error coordinates, ``e' = -A e - B_eff omega`` (:func:`linearised_arm`).
 section): ``"J+B"`` (``theta'_w = J^+ B omega``, the default), ``"N+Bw"``
 (``N^+ B_w omega``), ``"twist-base"`` (``x' = 0.5 xi x``, ``xi`` the columns of
 ``B``, pure), ``"twist-tool"`` (``x' = 0.5 x xi``), ``"joint"``
-(``theta'_w = B omega``, ``B`` of shape ``(n, m)``).  The linearised analysis
-implements all five; the robot model implements what the installed simulator
-offers (``"J+B"`` only, until SIM's ``injection=`` lands).
+(``theta'_w = B omega``, ``B`` of shape ``(n, m)``).  The robot and the
+linearised models implement all five; the error model has ``"J+B"`` and
+``"N+Bw"`` (both give ``B_w = H-(x_d) C8 B`` there).
 
 *Base frames.*  ``base=y`` moves the robot's base by the unit dual quaternion
 ``y``: ``x_init``, ``x_d`` become ``y x_init``, ``y x_d``, and ``B`` stays the
@@ -51,18 +51,17 @@ error (the robot started at ``theta_d``), on :func:`time_grid`.
 
 from dataclasses import dataclass
 from functools import lru_cache
-import inspect
 from typing import Callable
 
 import numpy as np
 
 from . import algebra
+from .closedloop import simulate_robot_fast
+from .controllers import as_controller
 from .designs import are_gain, closed_form_gain, lmi_gain, sigma_hat
 from .error import disturbance_gain, error_jacobian, invariant_error
 from .kinematics import SerialManipulator
 from .robots import THETA_DESIRED_DEG, THETA_INIT_DEG, comau_smart_six
-
-from .closedloop import simulate_robot_fast as _simulate_robot
 
 __all__ = [
     "GAMMA", "ALPHA", "T1", "DT", "DISTURBANCE_AMPLITUDE", "DISTURBANCE_FREQUENCY", "PAPER_RATIO", "B",
@@ -188,14 +187,6 @@ def _base_key(base):
     return tuple(float(v) for v in y)
 
 
-def _moved(robot, y):
-    if hasattr(robot, "with_base"):               # VALID's read-only robots
-        return robot.with_base(y)
-    table = np.vstack([robot.theta, robot.d, robot.a, robot.alpha, robot.joint_types])
-    return SerialManipulator(table, convention=robot.convention, base=y, effector=robot.effector,
-                             name=f"{robot.name}, moved base")
-
-
 def section_v(base=None):
     """The experiment of Section V, optionally in a moved base frame.
 
@@ -222,7 +213,7 @@ def _section_v(key):
     robot = comau_smart_six()
     y = np.array([1.0, 0, 0, 0, 0, 0, 0, 0]) if key is None else algebra.normalize(np.array(key))
     if key is not None:
-        robot = _moved(robot, y)
+        robot = robot.with_base(y)
     q_init = np.deg2rad(THETA_INIT_DEG)
     q_desired = np.deg2rad(THETA_DESIRED_DEG)
     x_init = robot.fkm(q_init)
@@ -395,14 +386,6 @@ def _theorem2_design(c_are, M, key):
     return are_gain(s.Bw, s.gamma, c_are, _named_M(M, s.Bw, s.gamma))
 
 
-def _certificate(design):
-    """``(P, G)`` of a design, whichever layout the design record has."""
-    cert = getattr(design, "certificate", None)
-    if cert is not None:
-        return np.asarray(cert.P, dtype=float), np.asarray(cert.G, dtype=float)
-    return np.asarray(design.P, dtype=float), np.asarray(design.G, dtype=float)
-
-
 def theorem1_as_theorem2(design=None, *, base=None):
     """Remark 1's equivalence, checked: Theorem 1's solution read as a Theorem 2 design.
 
@@ -427,7 +410,7 @@ def theorem1_as_theorem2(design=None, *, base=None):
     """
     d = theorem1_design(base=base) if design is None else design
     s = section_v(base)
-    P, G = _certificate(d)
+    P, G = np.asarray(d.certificate.P, dtype=float), np.asarray(d.certificate.G, dtype=float)
     Pinv = np.linalg.inv(P)
     K_prime = Pinv @ G @ Pinv
     M = 2 * K_prime - s.Bw @ s.Bw.T / s.gamma**2
@@ -442,23 +425,8 @@ def theorem1_as_theorem2(design=None, *, base=None):
 
 # --- controllers and runs ------------------------------------------------------------------------------
 
-def _controller(obj):
-    """A controller from a controller, a design or an (8, 8) gain."""
-    try:
-        from .controllers import as_controller        # SIM's one helper, when it is installed
-    except ImportError:
-        as_controller = None
-    if as_controller is not None:
-        return as_controller(obj)
-    from .controllers import HInfController
-    if hasattr(obj, "law_matrices"):
-        return obj
-    return HInfController(obj)
-
-
 def _error_model_gain(obj):
-    c = _controller(obj)
-    return np.asarray(c.error_model_gain, dtype=float)
+    return np.asarray(as_controller(obj).error_model_gain, dtype=float)
 
 
 def _check_model(model):
@@ -479,10 +447,6 @@ def _default_B(injection, robot):
         xi[[0, 4]] = 0.0
         return xi
     return np.ones((robot.dof, 1))                   # "joint": one rad/s per unit omega on every joint
-
-
-def _simulator_supports_injection():
-    return "injection" in inspect.signature(_simulate_robot).parameters
 
 
 def run(design_or_controller, *, model="robot", zero_initial_error=False, injection="J+B", base=None,
@@ -521,16 +485,10 @@ def run(design_or_controller, *, model="robot", zero_initial_error=False, inject
     Bm = _default_B(injection, s.robot) if B is None else np.asarray(B, dtype=float)
     x_d = -np.asarray(s.x_d) if negate_x_d else np.asarray(s.x_d)
     if model == "robot":
-        controller = _controller(design_or_controller)
+        controller = as_controller(design_or_controller)
         if q0 is None:
             q0 = s.q_desired if zero_initial_error else s.q_init
-        kwargs = {}
-        if injection != "J+B" or _simulator_supports_injection():
-            if not _simulator_supports_injection():
-                raise NotImplementedError(f"the installed robot simulator has no injection={injection!r} yet "
-                                          "(SIM's injection keyword); the linearised model has all five")
-            kwargs["injection"] = injection
-        return _simulate_robot(s.robot, controller, np.array(q0), x_d, Bm, omega, t, **kwargs)
+        return simulate_robot_fast(s.robot, controller, np.array(q0), x_d, Bm, omega, t, injection=injection)
     from .simulation import simulate_error_model
     if model == "error":
         if injection != "J+B" and injection != "N+Bw":
@@ -909,7 +867,7 @@ def linearised_arm(design_or_controller, *, injection="J+B", base=None, B=None):
     Bw_eff : numpy.ndarray (8, m)
     """
     s = section_v(base)
-    c = _controller(design_or_controller)
+    c = as_controller(design_or_controller)
     J = s.robot.pose_jacobian(np.array(s.q_desired))
     N = error_jacobian(s.x_d, J)
     Np = np.linalg.pinv(N)
@@ -1071,7 +1029,7 @@ def run_robot_model(controller, *, zero_initial_error=False, t1=T1, dt=DT, setup
     """Section V in the robot model with the *reference* simulator (kept for the tests and the benchmarks).
 
     Extra keyword arguments go to :func:`dqlib.simulation.simulate_robot` (``method``, ``rtol``, ...);
-    prefer :func:`run`, which takes the fast path when it is installed.
+    prefer :func:`run`, which takes the compiled path (:func:`dqlib.closedloop.simulate_robot_fast`).
 
     Parameters
     ----------
@@ -1093,5 +1051,5 @@ def run_robot_model(controller, *, zero_initial_error=False, t1=T1, dt=DT, setup
 
     s = section_v() if setup is None else setup
     q0 = s.q_desired if zero_initial_error else s.q_init
-    return simulate_robot(s.robot, _controller(controller), np.array(q0), np.array(s.x_d), np.asarray(s.B),
+    return simulate_robot(s.robot, as_controller(controller), np.array(q0), np.array(s.x_d), np.asarray(s.B),
                           s.omega, time_grid(t1, dt), **kwargs)

@@ -5,6 +5,7 @@ effort, and a root finder that matches the baseline's gain to a target ratio.
 
 import numpy as np
 
+from .controllers import KinematicController, as_controller
 from ._validation import as_array, as_disturbance_matrix, as_gain_matrix, as_positive_scalar, as_times, check_shape
 
 __all__ = ["noise_to_error_ratio", "l2_gain", "hinf_norm", "frequency_response", "control_effort",
@@ -76,9 +77,10 @@ def l2_gain(t, e, omega):
 
 
 def _check_system(K, Bw):
-    # A design, a controller or a matrix: the error-model gain.  (To become
-    # dqlib.controllers.as_controller(K).error_model_gain with SIM's controller protocol.)
-    K = getattr(K, "error_model_gain", getattr(K, "K", K))
+    # A controller or a design gives its error-model gain (dqlib.controllers.as_controller, (8, 8)); anything
+    # else is the gain matrix itself, of any size n (as_array names K if it is not one).
+    if isinstance(K, KinematicController) or hasattr(K, "K"):
+        K = as_controller(K).error_model_gain
     K = as_array(K, "K", ndim_min=2)
     K = as_gain_matrix(K, "K", n=K.shape[0])
     Bw = as_disturbance_matrix(Bw, "Bw", rows=K.shape[0])

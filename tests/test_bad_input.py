@@ -3,8 +3,8 @@ TypeError whose message names the argument, at once (no hang, no NaN, no silent 
 from deep inside NumPy, SciPy or numba).
 
 The table is data: one row per case, ``(id, callable, args, kwargs, exception type, substring)``.  The
-substring is (part of) the argument's name as the message must give it.  SIM's cases (controllers,
-simulators) are appended by the integrator in the same format.
+substring is (part of) the argument's name as the message must give it.  The controllers' and the
+simulators' cases are in tests/test_controllers.py and tests/test_closedloop.py.
 """
 
 import math

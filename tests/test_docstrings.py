@@ -4,8 +4,8 @@ documents no parameter it does not have (as python-control's ``control/tests/doc
 Docstrings are parsed with Sphinx's own NumPy-style parser (``sphinx.ext.napoleon``, already pinned with
 Sphinx), which understands ``a, b : type`` entries: no extra dependency is needed.
 
-Known gaps in modules owned by other helpers are listed in ``ALLOWED_GAPS`` with the owner; the
-integrator shrinks the list.  An entry that is no longer needed fails the test, so the list only shrinks.
+Known gaps are listed in ``ALLOWED_GAPS`` by module.  An entry that is no longer needed fails the test, so
+the list only shrinks.
 """
 
 import dataclasses
@@ -24,9 +24,9 @@ _CONFIG = Config(napoleon_use_param=True, napoleon_use_rtype=True)
 #: Private modules whose names are nevertheless shared API (the checkers of the contract).
 SHARED_PRIVATE = {"dqlib._validation"}
 
-#: "module.qualname" -> the parameters allowed to be undocumented, for modules VALID does not own.
+#: "module.qualname" -> the parameters allowed to be undocumented (known gaps, to be documented).
 ALLOWED_GAPS = {
-    # SIM (dqlib/controllers.py, dqlib/simulation.py)
+    # dqlib/controllers.py and dqlib/simulation.py
     "dqlib.controllers.BaselineController": {"name"},
     "dqlib.controllers.BaselineController.__call__": {"J", "x_d", "x_m"},
     "dqlib.controllers.BaselineController.error": {"x_d", "x_m"},

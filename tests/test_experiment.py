@@ -151,11 +151,13 @@ def test_negated_target_same_pose_same_gain():
     assert np.allclose(algebra.translation(-s.x_d), algebra.translation(s.x_d))
 
 
-def test_robot_injections_need_the_simulator():
-    if ex._simulator_supports_injection():
-        pytest.skip("the installed simulator has injection=")
-    with pytest.raises(NotImplementedError, match="injection"):
-        ex.run(ex.corollary1_design(), model="robot", injection="N+Bw")
+@pytest.mark.parametrize("injection", ex.INJECTIONS)
+def test_robot_model_takes_every_injection(injection):
+    # the robot path runs all five injections, and near theta_d it is the linearised arm
+    d = ex.corollary1_design()
+    robot = ex.noise_to_error_ratio_of(d, model="robot", injection=injection)
+    linearised = ex.noise_to_error_ratio_of(d, model="linearised", injection=injection)
+    assert robot == pytest.approx(linearised, rel=1e-2)
 
 
 def test_bad_model_and_injection_are_named():

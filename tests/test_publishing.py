@@ -5,7 +5,7 @@
   Colab could not import it).
 * A notebook copied to a directory with no ``_config.yml`` above it (as a Binder user's download, or a reader
   working elsewhere) runs top to bottom: dqlib's outputs then go to ``./dqlib-outputs`` (the contract's
-  fallback in ``dqlib.output.output_dir``, provided by INFRA). ``DQLIB_OUTPUT_DIR`` is left unset on purpose.
+  fallback in ``dqlib.output.output_dir``). ``DQLIB_OUTPUT_DIR`` is left unset on purpose.
 """
 
 import os
