@@ -414,7 +414,19 @@ def perturbed_robots(robot, n, seed, *, length_sd=1e-3, angle_sd=np.deg2rad(0.1)
 
 @dataclass(frozen=True, eq=False)
 class InjectionResult:
-    """The robot-level numbers of one injection (see :func:`dqlib.studies` page 12)."""
+    """The robot-level numbers of one injection (page 12).
+
+    Parameters
+    ----------
+    injection : str
+        One of :data:`INJECTIONS`.
+    c_linearised, c_simulated : float
+        ``c`` of ratio ``= c / alpha`` on the linearised and on the simulated arm.
+    alpha_for_ratio, gamma_violation_alpha : float
+        The ``alpha`` giving the paper's ratio, and the one below which the attenuation exceeds ``gamma``.
+    effort : dict
+        Effort comparisons (:func:`effort_ratios`).
+    """
 
     injection: str
     c_linearised: float
@@ -478,6 +490,8 @@ def frame_study_linearised(frames, *, alpha=None, injection="J+B", move_B=False,
         Default :data:`dqlib.experiment.ALPHA`; ``c`` does not depend on it (the gain is linear in alpha).
     injection : {"J+B", "N+Bw", "twist-base", "twist-tool"}
     move_B : bool
+    setup : SectionV, optional
+        Default :func:`dqlib.experiment.section_v`.
 
     Returns
     -------
@@ -547,8 +561,20 @@ def effort_ratios(t, theta_dot_corollary, theta_dot_baseline, *, transient=0.05)
 
 @dataclass(frozen=True, eq=False)
 class SampledRuns:
-    """Sampled runs stacked on a leading axis: ``t`` (T,), ``q`` (N, T, n), ``e`` (N, T, 8), ``theta_dot``
-    (N, T, n) the applied commands, ``diverged`` (indices), ``backend`` (which simulator ran them)."""
+    """Sampled runs stacked on a leading axis.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (T,)
+    q : numpy.ndarray, shape (N, T, n)
+    e : numpy.ndarray, shape (N, T, 8)
+    theta_dot : numpy.ndarray, shape (N, T, n)
+        The applied commands.
+    diverged : numpy.ndarray
+        Indices of the runs that diverged.
+    backend : str
+        Which simulator ran them.
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -562,9 +588,14 @@ def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, join
                   injection="J+B", model_robot=None, encoder_noise=0.0, seed=None):
     """Sampled-data runs of the arm with :func:`dqlib.closedloop.simulate_sampled_batch` (Euler hold).
 
-    Parameters are those of ``simulate_sampled_batch``; one controller with a stack of ``q0`` (N, n) is
-    repeated for the N runs.  Bad input (``h <= 0``, a negative or non-integer ``delay``, limits
-    ``<= 0``, a non-finite or negative ``encoder_noise``) raises ``ValueError`` before anything runs.
+    One controller with a stack of ``q0`` (N, n) is repeated for the N runs.  Bad input (``h <= 0``, a
+    negative or non-integer ``delay``, limits ``<= 0``, a non-finite or negative ``encoder_noise``) raises
+    ``ValueError`` before anything runs.
+
+    Parameters
+    ----------
+    robot, controllers, q0, x_d, B, omega, h, t1, delay, joint_speed_limit, injection, model_robot, encoder_noise, seed
+        As for :func:`dqlib.closedloop.simulate_sampled_batch`.
 
     Returns
     -------

@@ -27,19 +27,12 @@ SHARED_PRIVATE = {"dqlib._validation"}
 #: "module.qualname" -> the parameters allowed to be undocumented (known gaps, to be documented).
 ALLOWED_GAPS = {
     # dqlib/controllers.py and dqlib/simulation.py
-    "dqlib.controllers.BaselineController": {"name"},
-    "dqlib.controllers.BaselineController.__call__": {"J", "x_d", "x_m"},
     "dqlib.controllers.BaselineController.error": {"x_d", "x_m"},
-    "dqlib.controllers.BaselineController.law": {"x_d"},
     "dqlib.controllers.BaselineController.law_matrices": {"x_d"},
-    "dqlib.controllers.HInfController.__call__": {"J", "x_d", "x_m"},
     "dqlib.controllers.HInfController.error": {"x_d", "x_m"},
-    "dqlib.controllers.HInfController.law": {"x_d"},
     "dqlib.controllers.HInfController.law_matrices": {"x_d"},
-    "dqlib.controllers.make_law": {"K", "T", "x_d"},
     "dqlib.simulation.error_model_exact": {"Bw", "K", "amplitude", "e0", "frequency", "t"},
     "dqlib.simulation.simulate_error_model": {"atol", "rtol"},
-    "dqlib.simulation.simulate_robot": {"max_step"},
     "dqlib.simulation.Trajectory": {"e", "omega", "x", ""},   # "t : ...;  e : ..." on one line: not numpydoc
 }
 
