@@ -49,7 +49,7 @@ from numbers import Integral
 
 import numpy as np
 
-from ._validation import as_array
+from ._validation import as_array, as_disturbance_matrix
 
 __all__ = [
     "check_period", "check_delay", "check_joint_speed_limits", "check_noise_size",
@@ -160,15 +160,6 @@ def _gain(K, name="K"):
     return K
 
 
-def _bw(Bw, n):
-    Bw = as_array(Bw, "Bw")
-    if Bw.ndim == 1:
-        Bw = Bw[:, None]
-    if Bw.ndim != 2 or Bw.shape[0] != n:
-        raise ValueError(f"Bw must have shape ({n},) or ({n}, m), got {Bw.shape}")
-    return Bw
-
-
 def _eigenvalues(K):
     return np.linalg.eigvals(K)
 
@@ -199,7 +190,7 @@ def euler_matrices(K, Bw, h):
         ``-h B_w``.
     """
     K = _gain(K)
-    Bw = _bw(Bw, K.shape[0])
+    Bw = as_disturbance_matrix(Bw, "Bw", rows=K.shape[0])
     h = check_period(h)
     return np.eye(K.shape[0]) - h * K, -h * Bw
 
@@ -270,7 +261,7 @@ def simulate_sampled_error(K, Bw, omega, *, h, t1, e0=None, delay=0, hold="euler
     """
     K = _gain(K)
     n = K.shape[0]
-    Bw = _bw(Bw, n)
+    Bw = as_disturbance_matrix(Bw, "Bw", rows=n)
     h = check_period(h)
     t1 = check_period(t1, "t1")
     d = check_delay(delay)
@@ -332,7 +323,7 @@ def simulate_sampled_error_exact_check(K, Bw, amplitude, frequency, h, steps, e0
     """
     K = _gain(K)
     n = K.shape[0]
-    Bw = _bw(Bw, n)
+    Bw = as_disturbance_matrix(Bw, "Bw", rows=n)
     h = check_period(h)
     Phi = np.eye(n) - h * K
     a = np.atleast_1d(np.asarray(amplitude, dtype=float))
@@ -568,7 +559,7 @@ def dc_gain(K, Bw):
         Disturbance matrix of the error model.
     """
     K = _gain(K)
-    Bw = _bw(Bw, K.shape[0])
+    Bw = as_disturbance_matrix(Bw, "Bw", rows=K.shape[0])
     return float(np.linalg.norm(np.linalg.solve(K, Bw), 2))
 
 
@@ -699,7 +690,7 @@ def discrete_hinf_norm(K, Bw, h, *, delay=0, n_freq=4000):
     """
     K = _gain(K)
     n = K.shape[0]
-    Bw = _bw(Bw, n)
+    Bw = as_disturbance_matrix(Bw, "Bw", rows=n)
     h = check_period(h)
     d = check_delay(delay)
     if spectral_radius(delayed_loop_matrix(K, h, d)) >= 1:
@@ -738,7 +729,7 @@ def continuous_hinf_norm(K, Bw, *, n_freq=4000):
     """
     K = _gain(K)
     n = K.shape[0]
-    Bw = _bw(Bw, n)
+    Bw = as_disturbance_matrix(Bw, "Bw", rows=n)
     lam = _eigenvalues(K)
     _check_stable(lam)
     rho = float(np.abs(lam).max())

@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from . import algebra
-from ._validation import as_array
+from ._validation import as_array, as_disturbance_matrix
 from .error import disturbance_gain, error_jacobian, invariant_error
 from .kinematics import SerialManipulator
 from .sampled_data import check_delay, check_joint_speed_limits, check_noise_size, check_period
@@ -85,15 +85,6 @@ def twist(angular, linear):
 TWIST_ONES = twist(np.ones(3), np.ones(3))
 
 
-def _as_B(B, rows, name="B"):
-    B = as_array(B, name)
-    if B.ndim == 1:
-        B = B[:, None]
-    if B.ndim != 2 or B.shape[0] != rows:
-        raise ValueError(f"{name} must have shape ({rows},) or ({rows}, m), got {B.shape}")
-    return B
-
-
 def _check_injection(injection):
     if injection not in INJECTIONS:
         raise ValueError(f"injection must be one of {INJECTIONS}, got {injection!r}")
@@ -123,8 +114,8 @@ def injection_matrix(robot, q, x_d, B, injection="J+B"):
     x, J = robot.fkm_and_jacobian(np.asarray(q, dtype=float))
     Jp = np.linalg.pinv(J)
     if injection == "joint":
-        return _as_B(B, robot.dof).copy()
-    B = _as_B(B, 8)
+        return as_disturbance_matrix(B, rows=robot.dof)
+    B = as_disturbance_matrix(B)
     if injection == "J+B":
         return Jp @ B
     if injection == "N+Bw":

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from dqlib import algebra, studies as st
-from dqlib._validation import as_array
+from dqlib._validation import as_array, as_disturbance_matrix
 from dqlib.controllers import as_controller
 from dqlib.sampled_data import check_delay, check_joint_speed_limits, check_period
 
@@ -94,7 +94,7 @@ def sampled_arm_reference(robot, controllers, q0, x_d, B, omega, *, h, t1=None, 
     x_d = np.asarray(x_d, dtype=float)
     T, K = _law_arrays(controllers, x_d, N_runs)
     t = h * np.arange(steps + 1) if np.ndim(h) == 0 else h[:, None] * np.arange(steps + 1)
-    Bm = st._as_B(B, n if injection == "joint" else 8)
+    Bm = as_disturbance_matrix(B, rows=n if injection == "joint" else 8)
     q = np.empty((N_runs, steps + 1, n))
     e = np.empty((N_runs, steps + 1, 8))
     td = np.zeros((N_runs, steps + 1, n))
