@@ -68,14 +68,26 @@ _STORE = ("x", "e", "theta_dot", "theta_dot_disturbance")
 class BatchTrajectory:
     """Many simulated runs, stacked on a leading run axis ``N``.
 
-    Attributes
+    Arrays not asked for with ``store=`` are None.
+
+    Parameters
     ----------
-    t : (T,) times;  q : (N, T, n) joint angles;  x : (N, T, 8) true poses;
-    e : (N, T, 8) invariant error of the true pose;  theta_dot : (N, T, n) the
-    commanded joint velocity (for sampled loops: the one applied over the period);
-    omega : (N, T, m) the disturbance;  model : ``"robot"`` or ``"robot-sampled"``;
-    info : dict (solver, tolerances, per-run statistics, ``theta_dot_disturbance``
-    (N, T, n), threads, wall time).  Arrays not asked for with ``store=`` are None.
+    t : numpy.ndarray, shape (T,)
+        Times.
+    q : numpy.ndarray, shape (N, T, n)
+        Joint angles.
+    x : numpy.ndarray, shape (N, T, 8)
+        True poses.
+    e : numpy.ndarray, shape (N, T, 8)
+        Invariant error of the true pose.
+    theta_dot : numpy.ndarray, shape (N, T, n)
+        The commanded joint velocity (for sampled loops: the one applied over the period).
+    omega : numpy.ndarray, shape (N, T, m)
+        The disturbance.
+    model : str
+        ``"robot"`` or ``"robot-sampled"``.
+    info : dict
+        Solver, tolerances, per-run statistics, ``theta_dot_disturbance`` (N, T, n), threads, wall time.
     """
 
     t: np.ndarray
@@ -91,7 +103,13 @@ class BatchTrajectory:
         return self.q.shape[0]
 
     def run(self, i):
-        """Run ``i`` as a :class:`~dqlib.simulation.Trajectory`."""
+        """Run ``i`` as a :class:`~dqlib.simulation.Trajectory`.
+
+        Parameters
+        ----------
+        i : int
+            Index of the run.
+        """
         pick = (lambda a: None if a is None else a[i])
         info = {k: v for k, v in self.info.items() if k != "theta_dot_disturbance"}
         info["theta_dot_disturbance"] = pick(self.info.get("theta_dot_disturbance"))
@@ -372,6 +390,8 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
         Rodas4's Jacobian: forward differences of the full right-hand side (the
         default; Rosenbrock methods need the exact one for their order) or its
         stiff part ``-(T J)^+ K T J`` only (cheaper per step, more steps).
+    method : {"Rodas4", "Rodas4P", "Rodas4P2"}
+        The Rosenbrock method (:data:`dqlib._loop_kernels.METHODS`).
 
     Returns
     -------
@@ -462,7 +482,7 @@ def simulate_robot_batch(robot, controllers, q0, x_d, B, omega, t_eval, *, base=
         Number of threads (see the module docstring); the results do not depend on it.
     model_robot : SerialManipulator or a list of N, optional
         The controller's kinematic model (e.g. with DH errors); ``robot`` is the true arm.
-    rtol, atol, max_step, max_steps, jacobian
+    rtol, atol, max_step, max_steps, jacobian, method
         As for :func:`simulate_robot_fast`.
     store : tuple of str
         Which of ``"x", "e", "theta_dot", "theta_dot_disturbance"`` to keep (``q`` is always

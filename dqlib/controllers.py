@@ -31,7 +31,6 @@ from .error import invariant_error
 
 __all__ = ["KinematicController", "HInfController", "BaselineController", "as_controller"]
 
-_C8 = np.diag(algebra.C8()).copy()
 
 
 def _check_J(J, n=None):
@@ -49,8 +48,14 @@ def _check_x_d(x_d):
 
 
 def hinf_T(x_d):
-    """``T = H-(x_d) C8``: ``vec e = T vec(x_d - x_m)`` (eq. (6)) and ``N = T J`` (eq. (7))."""
-    return np.ascontiguousarray(algebra.haminus8(x_d) * _C8[None, :])
+    """``T = H-(x_d) C8``: ``vec e = T vec(x_d - x_m)`` (eq. (6)) and ``N = T J`` (eq. (7)).
+
+    Parameters
+    ----------
+    x_d : array_like, shape (8,)
+        The desired pose.
+    """
+    return np.ascontiguousarray(algebra.haminus8(x_d) * algebra.C8_DIAG[None, :])
 
 
 class KinematicController:
@@ -64,7 +69,13 @@ class KinematicController:
     name = "kinematic controller"
 
     def law_matrices(self, x_d):
-        """``(T, K)``, both ``(8, 8)``, with ``theta' = (T J)^+ K T (x_d - x_m)``."""
+        """``(T, K)``, both ``(8, 8)``, with ``theta' = (T J)^+ K T (x_d - x_m)``.
+
+        Parameters
+        ----------
+        x_d : array_like, shape (8,)
+            The desired pose.
+        """
         raise NotImplementedError
 
     @property
@@ -73,7 +84,13 @@ class KinematicController:
         raise NotImplementedError
 
     def error(self, x_m, x_d):
-        """The error the law drives to zero."""
+        """The error the law drives to zero.
+
+        Parameters
+        ----------
+        x_m, x_d : array_like, shape (8,)
+            The measured and the desired pose.
+        """
         raise NotImplementedError
 
     def compute_setpoint_control_signal(self, x_m, J, x_d):
@@ -102,11 +119,25 @@ class KinematicController:
         return out
 
     def __call__(self, x_m, J, x_d):
-        """Same as :meth:`compute_setpoint_control_signal`."""
+        """Same as :meth:`compute_setpoint_control_signal`.
+
+        Parameters
+        ----------
+        x_m, J, x_d
+            As for :meth:`compute_setpoint_control_signal`.
+        """
         return self.compute_setpoint_control_signal(x_m, J, x_d)
 
     def compute_many(self, x_m, J, x_d):
-        """The law at many states: ``x_m`` (B, 8), ``J`` (B, 8, n) -> ``theta'`` (B, n)."""
+        """The law at many states: ``x_m`` (B, 8), ``J`` (B, 8, n) -> ``theta'`` (B, n).
+
+        Parameters
+        ----------
+        x_m : array_like, shape (B, 8)
+        J : array_like, shape (B, 8, n)
+        x_d : array_like, shape (8,)
+            The desired pose.
+        """
         x_d = _check_x_d(x_d)
         x_m = as_dual_quaternion(x_m, "x_m")
         J = _check_J(J)
@@ -205,6 +236,10 @@ def as_controller(obj):
       ``HInfController(obj)``;
     - an ``(8, 8)`` array gives ``HInfController(array)`` (the error model of
       any gain matrix is that of the H-infinity law with that gain).
+
+    Parameters
+    ----------
+    obj : KinematicController, Design or array_like (8, 8)
 
     Raises
     ------

@@ -109,7 +109,18 @@ def _omega_samples(omega, t, m):
 
 
 def check_singular_start(robot, q0, T, name="q0"):
-    """Raise ``ValueError`` if ``J(q0)`` or ``N = T J(q0)`` is rank deficient (a singular start)."""
+    """Raise ``ValueError`` if ``J(q0)`` or ``N = T J(q0)`` is rank deficient (a singular start).
+
+    Parameters
+    ----------
+    robot : SerialManipulator
+    q0 : array_like, shape (n,)
+        The initial joint angles.
+    T : array_like, shape (8, 8)
+        The law's ``T`` (``N = T J``).
+    name : str
+        The argument's name in the message.
+    """
     J = robot.pose_jacobian(q0)
     n = J.shape[1]
     for mat, what in ((J, "the pose Jacobian J"), (T @ J, "the error Jacobian N = T J")):
