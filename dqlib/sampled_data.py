@@ -49,7 +49,7 @@ from numbers import Integral
 
 import numpy as np
 
-from ._validation import as_array, as_disturbance_matrix
+from ._validation import as_array, as_disturbance_matrix, as_positive_scalar
 
 __all__ = [
     "check_period", "check_delay", "check_joint_speed_limits", "check_noise_size",
@@ -72,7 +72,7 @@ _DIVERGED = 1e100
 # --- input checks ---------------------------------------------------------------------------
 
 def check_period(h, name="h"):
-    """Return the control period ``h`` as a float, or raise ``ValueError`` unless it is finite and > 0.
+    """Return the control period ``h`` as a float: :func:`dqlib._validation.as_positive_scalar` (finite, > 0).
 
     Parameters
     ----------
@@ -81,12 +81,7 @@ def check_period(h, name="h"):
     name : str
         Its name in the error message.
     """
-    value = float(as_array(h, name, ndim_min=0)) if np.ndim(h) == 0 else None
-    if value is None:
-        raise ValueError(f"{name} must be a scalar period in seconds, got shape {np.shape(h)}")
-    if not value > 0:
-        raise ValueError(f"{name} must be a period > 0 (seconds), got {value}")
-    return value
+    return as_positive_scalar(h, name, hint="a period in seconds")
 
 
 def check_delay(d, name="delay"):
