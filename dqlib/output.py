@@ -20,7 +20,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-__all__ = ["OUTPUT_DIR_ENV", "book_root", "output_dir", "committed_dir", "write_atomic", "save_figure", "fmt"]
+__all__ = ["OUTPUT_DIR_ENV", "book_root", "output_dir", "committed_dir", "write_atomic", "save_figure", "save_csv", "fmt"]
 
 #: Environment variable that chooses the output directory (set by the tests, and by ``make figures``).
 OUTPUT_DIR_ENV = "DQLIB_OUTPUT_DIR"
@@ -194,6 +194,56 @@ def save_figure(fig, name, *, dpi=150):
         fig.savefig(buffer, format=ext, **options)
         write_atomic(out / f"{name}.{ext}", buffer.getvalue())
     return out / f"{name}.png"
+
+
+def save_csv(name, columns):
+    """Write the data behind a figure to ``<output_dir>/NAME.csv``: one header line, one row per sample.
+
+    Numbers are written with 12 significant digits; ``make test-outputs`` compares a fresh file with the
+    committed one to 6 significant digits, so round-off that differs between CPUs cannot fail it.
+
+    Parameters
+    ----------
+    name : str
+        File stem, letters, digits, ``-`` and ``_`` only (the figure's name).
+    columns : dict of str to array_like
+        Column name -> 1-D values, all of the same length; a 2-D value of shape (T, k) becomes the k
+        columns ``NAME[0]`` ... ``NAME[k-1]``.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ValueError
+        On a bad name, an empty ``columns``, columns of different lengths or non-finite values.
+    """
+    import numpy as np
+
+    _check_name(name)
+    if not isinstance(columns, dict) or not columns:
+        raise ValueError("columns must be a non-empty dict of column name -> values")
+    header, data = [], []
+    for key, values in columns.items():
+        arr = np.asarray(values, dtype=float)
+        if arr.ndim == 1:
+            header.append(str(key))
+            data.append(arr)
+        elif arr.ndim == 2:
+            header += [f"{key}[{k}]" for k in range(arr.shape[1])]
+            data += list(arr.T)
+        else:
+            raise ValueError(f"column {key!r} must be 1-D or 2-D, got shape {arr.shape}")
+    if len({d.size for d in data}) != 1:
+        raise ValueError(f"columns must have one length, got {sorted({d.size for d in data})}")
+    table = np.column_stack(data)
+    if not np.all(np.isfinite(table)):
+        raise ValueError("columns contain non-finite values (NaN or inf)")
+    lines = [",".join(header)] + [",".join(f"{v:.12g}" for v in row) for row in table]
+    path = output_dir() / f"{name}.csv"
+    write_atomic(path, "\n".join(lines) + "\n")
+    return path
 
 
 def fmt(x, digits=4):

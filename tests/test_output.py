@@ -83,3 +83,26 @@ def test_fmt_never_prints_a_negative_zero():
     assert output.fmt(np.array([1.0, -2e-18, 2.5]), 3) == "[1, 0, 2.5]"
     assert output.fmt(0.00130019, 3) == "0.0013"
     assert output.fmt(-0.5) == "-0.5"
+
+
+def test_save_csv_round_trips_the_columns(tmp_path, monkeypatch):
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", str(tmp_path))
+    t = np.linspace(0.0, 1.0, 5)
+    x = np.column_stack([np.cos(t), np.sin(t)])
+    path = output.save_csv("data_test", {"t": t, "x": x})
+    lines = path.read_text().splitlines()
+    assert lines[0] == "t,x[0],x[1]" and len(lines) == 6
+    back = np.loadtxt(path, delimiter=",", skiprows=1)
+    assert np.allclose(back, np.column_stack([t, x]), rtol=1e-11, atol=0)
+
+
+@pytest.mark.parametrize("columns, match", [
+    ({}, "non-empty"),
+    ({"t": [0.0, 1.0], "y": [1.0]}, "one length"),
+    ({"t": [0.0, np.nan]}, "non-finite"),
+    ({"t": np.zeros((2, 2, 2))}, "1-D or 2-D"),
+])
+def test_save_csv_refuses_bad_columns(tmp_path, monkeypatch, columns, match):
+    monkeypatch.setenv("DQLIB_OUTPUT_DIR", str(tmp_path))
+    with pytest.raises(ValueError, match=match):
+        output.save_csv("data_test", columns)
