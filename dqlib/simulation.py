@@ -122,12 +122,14 @@ def check_singular_start(robot, q0, T, name="q0"):
         The argument's name in the message.
     """
     J = robot.pose_jacobian(q0)
-    n = J.shape[1]
+    # A unit dual quaternion's velocity lies in a 6-dimensional tangent space (x' x* is pure), so J has
+    # rank at most 6: full rank is min(n, 6), and a redundant arm (n > 6) is not singular for having rank 6.
+    full = min(J.shape[1], 6)
     for mat, what in ((J, "the pose Jacobian J"), (T @ J, "the error Jacobian N = T J")):
         sv = np.linalg.svd(mat, compute_uv=False)
         rank = int(np.sum(sv > sv[0] * max(mat.shape) * np.finfo(float).eps)) if sv[0] > 0 else 0
-        if rank < min(8, n):
-            raise ValueError(f"{name} is a singular configuration: {what} has rank {rank} < {min(8, n)} "
+        if rank < full:
+            raise ValueError(f"{name} is a singular configuration: {what} has rank {rank} < {full} "
                              f"(smallest singular value {sv[-1]:.3g}); start away from the singularity")
 
 
@@ -222,6 +224,8 @@ def _disturbance_velocity(injection, x, J, x_d, b):
     if injection == "joint":
         return np.array(b, dtype=float)
     A, v = _injection_matrices(injection, x, J, x_d, b)
+    if A.shape[-1] > 6:    # a redundant arm: A (rank <= 6) never has full column rank, so the SVD
+        return (np.linalg.pinv(A) @ v[..., None])[..., 0]
     At = np.swapaxes(A, -1, -2)
     try:   # A^+ v by the normal equations (A has full column rank away from singularities)
         return np.linalg.solve(At @ A, (At @ v[..., None]))[..., 0]

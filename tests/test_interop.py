@@ -79,9 +79,6 @@ def test_dqrobotics_models_through_the_adapter(model):
 
 
 @needs_dqrobotics
-@pytest.mark.xfail(raises=np.linalg.LinAlgError, strict=False,
-                   reason="SIM: dqlib.simulate_robot computes info['theta_dot_disturbance'] with solve(J^T J, ...), "
-                          "singular for a 7-joint arm; the loop itself (pinv) integrates fine")
 def test_dqrobotics_kuka_closed_loop_converges():
     import dqrobotics.robots as dqr
 
