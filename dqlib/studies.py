@@ -45,7 +45,7 @@ from . import algebra
 from ._validation import as_array, as_disturbance_matrix
 from .error import disturbance_gain, error_jacobian, invariant_error
 from .kinematics import SerialManipulator
-from .sampled_data import check_delay, check_joint_speed_limits, check_noise_size, check_period
+from .sampled_data import check_noise_size
 
 __all__ = [
     "INJECTIONS", "SMART5_SIX_JOINT_SPEED_LIMITS", "JOINT_LIMITS_SOURCE", "twist", "TWIST_ONES",
@@ -594,14 +594,7 @@ def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, join
     """
     from .closedloop import simulate_sampled_batch
 
-    check_period(h)
-    check_period(t1, "t1")
-    check_delay(delay)
-    if joint_speed_limit is not None:
-        lim = np.asarray(joint_speed_limit, dtype=float)
-        check_joint_speed_limits(lim.reshape(-1), None)
-    for v in np.asarray(encoder_noise, dtype=float).reshape(-1):
-        check_noise_size(v)
+    # h, t1, delay, the limits and the noise are checked once, by simulate_sampled_batch itself
     q0_arr = np.asarray(q0, dtype=float)
     if q0_arr.ndim == 2 and not isinstance(controllers, (list, tuple)) and np.ndim(controllers) != 3:
         controllers = [controllers] * q0_arr.shape[0]     # stack explicitly: N is then unambiguous
