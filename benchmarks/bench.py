@@ -331,8 +331,9 @@ def print_table(results):
 def closed_loop(repeat, runs=1000, threads=2):
     """Closed-loop rows (issue 13): the 10 s Section V run from x_init, 1 ms output grid, per run.
 
-    today's ``simulate_robot`` (LSODA, Python RHS), ``simulate_robot_fast`` (compiled Rodas4P2),
-    ``simulate_robot_batch`` per run (``runs`` random initial angles, 10 ms output grid, ``threads``
+    today's ``simulate_robot`` (LSODA, Python RHS), ``simulate_robot_fast`` (compiled Rodas4P2 with the
+    closed-form Jacobian; its outputs on ``threads`` threads, then on 1, then with the difference-quotient
+    Jacobian of the first version, then the integration alone), ``simulate_robot_batch`` per run (``runs`` random initial angles, 10 ms output grid, ``threads``
     threads), the sampled loop (h = 1 ms, Euler), each the median of ``repeat`` runs (batch: of 3),
     and the agreement of the paths with Radau at rtol 1e-12 in the same run.
     """
@@ -347,6 +348,7 @@ def closed_loop(repeat, runs=1000, threads=2):
     c = HInfController(closed_form_gain(s.Bw, s.gamma, ALPHA))
     t = time_grid(10.0, 1e-3)
     args = (s.robot, c, s.q_init, s.x_d, s.B, s.omega, t)
+    threads = min(threads, numba.config.NUMBA_NUM_THREADS)
 
     def med(fn, k):
         fn()
@@ -357,30 +359,39 @@ def closed_loop(repeat, runs=1000, threads=2):
             out.append(time.perf_counter() - start)
         return statistics.median(out)
 
+    fast = lambda **kw: simulate_robot_fast(*args, **kw)
     rows = {"simulate_robot (LSODA, today)": med(lambda: simulate_robot(*args), max(3, repeat // 3)),
-            "simulate_robot_fast (Rodas4P2, numba)": med(lambda: simulate_robot_fast(*args), repeat),
+            "simulate_robot_fast (Rodas4P2, numba; outputs on 2 threads)": med(lambda: fast(threads=threads), repeat),
+            "simulate_robot_fast, 1 thread": med(lambda: fast(threads=1), repeat),
+            "simulate_robot_fast, 1 thread, difference-quotient Jacobian": med(
+                lambda: fast(threads=1, jacobian="fd"), repeat),
+            "of which the integration alone (no outputs, 1 thread)": med(
+                lambda: simulate_robot_batch(*args, threads=1, store=()), repeat),
             "simulate_sampled (h = 1 ms, Euler)": med(
                 lambda: simulate_sampled(s.robot, c, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=10.0), repeat)}
     rng = np.random.default_rng(SEED)
     q0 = s.q_desired + rng.uniform(-0.3, 0.3, (runs, 6))
     tb = time_grid(10.0, 1e-2)
-    threads = min(threads, numba.config.NUMBA_NUM_THREADS)
     batch = lambda: simulate_robot_batch(s.robot, c, q0, s.x_d, s.B, s.omega, tb, threads=threads,
                                          store=("e", "theta_dot"))
     total = med(batch, 3)
     rows[f"simulate_robot_batch per run ({runs} runs, {threads} threads)"] = total / runs
     ref = simulate_robot(*args, method="Radau", rtol=1e-12, atol=1e-14)
     old = simulate_robot(*args)
+    fd = simulate_robot_fast(*args, jacobian="fd")
     fast = simulate_robot_fast(*args)
     scale = float(np.abs(ref.q).max())
     agreement = {"simulate_robot vs Radau 1e-12: max |dq| / max |q|": float(np.abs(old.q - ref.q).max()) / scale,
                  "simulate_robot_fast vs Radau 1e-12: max |dq| / max |q|": float(np.abs(fast.q - ref.q).max()) / scale,
                  "simulate_robot_fast vs Radau 1e-12: max |de| / max |e|":
-                     float(np.abs(fast.e - ref.e).max() / np.abs(ref.e).max())}
+                     float(np.abs(fast.e - ref.e).max() / np.abs(ref.e).max()),
+                 "simulate_robot_fast, difference-quotient Jacobian vs Radau 1e-12: max |dq| / max |q|":
+                     float(np.abs(fd.q - ref.q).max()) / scale}
     old_t = rows["simulate_robot (LSODA, today)"]
     return {"times_s": rows, "speedups_vs_simulate_robot": {k: old_t / v for k, v in rows.items()},
             "batch_total_s": total, "batch_runs": runs, "threads": threads, "agreement": agreement,
             "fast_steps": int(fast.info["steps"]), "fast_nfev": int(fast.info["nfev"]),
+            "fast_nfev_difference_quotient_jacobian": int(fd.info["nfev"]),
             "load_average_1min": round(os.getloadavg()[0], 2)}
 
 

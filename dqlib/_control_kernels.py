@@ -23,14 +23,18 @@ MAX_NORMAL_COND = 1e8
 
 @njit(cache=True)
 def factor_normal(A, L, max_cond):
-    """Cholesky factor ``L`` of ``A^T A`` (lower, in place); False when (nearly) singular."""
+    """Cholesky factor ``L`` of ``A^T A`` (lower triangle, in place); False when (nearly) singular."""
     m, n = A.shape
-    for j in range(n):
-        for i in range(j, n):
-            s = 0.0
-            for k in range(m):
-                s += A[k, i] * A[k, j]
-            L[i, j] = s
+    for i in range(n):
+        for j in range(i + 1):
+            L[i, j] = 0.0
+    for k in range(m):                      # A^T A row by row of A (contiguous reads)
+        for i in range(n):
+            a = A[k, i]
+            for j in range(i + 1):
+                L[i, j] += a * A[k, j]
+    dmin = math.inf
+    dmax = 0.0
     for j in range(n):
         s = L[j, j]
         for p in range(j):
@@ -39,16 +43,14 @@ def factor_normal(A, L, max_cond):
             return False
         d = math.sqrt(s)
         L[j, j] = d
+        inv = 1.0 / d
         for i in range(j + 1, n):
             s = L[i, j]
             for p in range(j):
                 s -= L[i, p] * L[j, p]
-            L[i, j] = s / d
-    dmin = L[0, 0]
-    dmax = L[0, 0]
-    for j in range(n):
-        dmin = min(dmin, L[j, j])
-        dmax = max(dmax, L[j, j])
+            L[i, j] = s * inv
+        dmin = min(dmin, d)
+        dmax = max(dmax, d)
     return dmin * dmin * max_cond > dmax * dmax
 
 
@@ -57,10 +59,11 @@ def solve_factored(A, L, b, out):
     """``out = (A^T A)^-1 A^T b`` with ``L`` from :func:`factor_normal`."""
     m, n = A.shape
     for i in range(n):
-        s = 0.0
-        for k in range(m):
-            s += A[k, i] * b[k]
-        out[i] = s
+        out[i] = 0.0
+    for k in range(m):
+        bk = b[k]
+        for i in range(n):
+            out[i] += A[k, i] * bk
     for i in range(n):
         s = out[i]
         for p in range(i):

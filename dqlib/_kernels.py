@@ -29,6 +29,15 @@ def _qmul(p0, p1, p2, p3, q0, q1, q2, q3):
 
 
 @njit(cache=True, inline="always")
+def _pure_qmul(p1, p2, p3, q0, q1, q2, q3):
+    # (p1 i + p2 j + p3 k) q: the Hamilton product with a pure quaternion.
+    return (-p1 * q1 - p2 * q2 - p3 * q3,
+            p1 * q0 + p2 * q3 - p3 * q2,
+            -p1 * q3 + p2 * q0 + p3 * q1,
+            p1 * q2 - p2 * q1 + p3 * q0)
+
+
+@njit(cache=True, inline="always")
 def _dq_mul(a, b, out):
     # (aP + eps aD)(bP + eps bD) = aP bP + eps (aP bD + aD bP); out may alias a or b.
     w, x, y, z = _qmul(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
@@ -95,18 +104,33 @@ def _chain(q, dh, model, modified, frames, tmp, x_out, jac_out, with_jacobian):
             _dq_mul(work, model[i, 1], pose)
     _dq_mul(pose, model[n, 1], x_out)
     if with_jacobian:
-        zc = tmp[2]
+        x0, x1, x2, x3, x4, x5, x6, x7 = (x_out[0], x_out[1], x_out[2], x_out[3], x_out[4], x_out[5], x_out[6],
+                                          x_out[7])
         for i in range(n):
-            frame = frames[i]
-            for k in range(8):
-                zc[k] = -frame[k]
-            zc[0] = frame[0]
-            zc[4] = frame[4]
-            _dq_mul(frame, model[i, 2], pose)   # z_i w_i
-            _dq_mul(zc, x_out, work)            # z_i* x
-            _dq_mul(pose, work, zc)
-            for k in range(8):
-                jac_out[k, i] = 0.5 * zc[k]
+            # the joint's line l = z w z* (w = k, or eps k for a prismatic joint, as model[i, 2] holds):
+            # z k z* = r k r* + eps 2 vec(d k r*) for z = r + eps d, both parts pure; then 0.5 l x
+            r0, r1, r2, r3 = frames[i, 0], frames[i, 1], frames[i, 2], frames[i, 3]
+            n1 = 2.0 * (r1 * r3 + r0 * r2)
+            n2 = 2.0 * (r2 * r3 - r0 * r1)
+            n3 = r0 * r0 - r1 * r1 - r2 * r2 + r3 * r3
+            if dh[i, 2] != 0.0:
+                p1, p2, p3, m1, m2, m3 = 0.0, 0.0, 0.0, n1, n2, n3
+            else:
+                d0, d1, d2, d3 = frames[i, 4], frames[i, 5], frames[i, 6], frames[i, 7]
+                # d k = (-d3, d2, -d1, d0); vec((d k) r*) doubled
+                _, m1, m2, m3 = _qmul(-d3, d2, -d1, d0, r0, -r1, -r2, -r3)
+                p1, p2, p3, m1, m2, m3 = n1, n2, n3, 2.0 * m1, 2.0 * m2, 2.0 * m3
+            w, a, b, c = _pure_qmul(p1, p2, p3, x0, x1, x2, x3)
+            w1, a1, b1, c1 = _pure_qmul(p1, p2, p3, x4, x5, x6, x7)
+            w2, a2, b2, c2 = _pure_qmul(m1, m2, m3, x0, x1, x2, x3)
+            jac_out[0, i] = 0.5 * w
+            jac_out[1, i] = 0.5 * a
+            jac_out[2, i] = 0.5 * b
+            jac_out[3, i] = 0.5 * c
+            jac_out[4, i] = 0.5 * (w1 + w2)
+            jac_out[5, i] = 0.5 * (a1 + a2)
+            jac_out[6, i] = 0.5 * (b1 + b2)
+            jac_out[7, i] = 0.5 * (c1 + c2)
 
 
 @njit(cache=True)

@@ -242,6 +242,198 @@ def _lu_solve(M, piv, b):
 
 
 @njit(cache=True)
+def _hessian(x, J, line, col, tmp, H):
+    """``H[:, i, j] = d J[:, i] / d q_j`` of a chain with pose ``x`` and Jacobian ``J``.
+
+    Column ``i`` of the pose Jacobian is ``0.5 l_i x`` with ``l_i = 2 J_i x*`` the joint's
+    line (screw axis) in the world frame.  Joint ``j`` before ``i`` turns ``l_i`` about
+    ``l_j`` (``d l_i / d q_j = 0.5 (l_j l_i - l_i l_j)``), a later one leaves it fixed, so
+    ``d J_i / d q_j = 0.25 l_a l_b x = 0.5 l_a J_b`` with ``a = min(i, j)``, ``b = max(i, j)``
+    (symmetric, as a Hessian must be).  ``line`` is (n, 8) workspace.
+    """
+    n = J.shape[1]
+    xc = tmp
+    xc[0] = x[0]
+    xc[4] = x[4]
+    for k in (1, 2, 3, 5, 6, 7):
+        xc[k] = -x[k]
+    for i in range(n):
+        for k in range(8):
+            col[k] = J[k, i]
+        _dq_mul(col, xc, line[i])
+        for k in range(8):
+            line[i, k] *= 2.0
+    for b in range(n):
+        for k in range(8):
+            col[k] = J[k, b]
+        for a in range(b + 1):
+            _dq_mul(line[a], col, xc)
+            for k in range(8):
+                H[k, a, b] = 0.5 * xc[k]
+                H[k, b, a] = 0.5 * xc[k]
+
+
+@njit(cache=True)
+def _chol_solve(L, y):
+    """``y <- (L L^T)^-1 y`` in place."""
+    n = L.shape[0]
+    for i in range(n):
+        s = y[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * y[k]
+        y[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def _dpinv_apply(M, L, H, Mleft, v, dv, g, out, r, s, y, hv):
+    """``out[:, j] = d (M^+ v) / d q_j`` for ``M = Mleft J`` (``Mleft`` None-like: identity when 0-size).
+
+    With ``g = M^+ v`` (given), ``r = v - M g`` and ``dM_j = Mleft H[:, :, j]``:
+    ``d g = (M^T M)^-1 (M^T (dv_j - dM_j g) + dM_j^T r)`` (the derivative of the
+    normal-equations solution; ``L`` is the Cholesky factor of ``M^T M``).  ``dv`` (8, n)
+    holds ``d v / d q_j`` in its columns.
+    """
+    m, n = M.shape
+    ident = Mleft.shape[0] == 0
+    for i in range(m):
+        acc = v[i]
+        for k in range(n):
+            acc -= M[i, k] * g[k]
+        r[i] = acc
+    # s = Mleft^T r, so that dM_j^T r = H_j^T s
+    for i in range(8):
+        if ident:
+            s[i] = r[i]
+        else:
+            acc = 0.0
+            for k in range(8):
+                acc += Mleft[k, i] * r[k]
+            s[i] = acc
+    for j in range(n):
+        for i in range(8):
+            acc = 0.0
+            for k in range(n):
+                acc += H[i, k, j] * g[k]
+            hv[i] = acc                       # H_j g
+        for i in range(8):
+            if ident:
+                acc = hv[i]
+            else:
+                acc = 0.0
+                for k in range(8):
+                    acc += Mleft[i, k] * hv[k]
+            r[i] = dv[i, j] - acc              # dv_j - dM_j g (r is free again once s is formed)
+        for c in range(n):
+            acc = 0.0
+            for i in range(8):
+                acc += M[i, c] * r[i] + H[i, c, j] * s[i]
+            y[c] = acc
+        _chol_solve(L, y)
+        for c in range(n):
+            out[c, j] = y[c]
+
+
+@njit(cache=True)
+def _jacobian_exact(t, q, p, Jm, e):
+    """``d f / d q`` in closed form (see :func:`_hessian`, :func:`_dpinv_apply`); False if not possible.
+
+    ``e`` is the workspace tuple of :func:`_exact_workspace`.  Falls back (returns False)
+    when a normal matrix is (nearly) singular, e.g. a redundant arm, whose ``J^T J`` is singular
+    everywhere: the caller then uses forward differences.
+    """
+    frames, tmp, x_t, J_t, x_c, J_c, H_t, H_c, line, A, L, L2, M, v, u, g, dvec, dv, r, s, y, hv, col, tmp8, out = e
+    n = q.shape[0]
+    empty = np.empty((0, 8))
+    _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
+    _hessian(x_t, J_t, line, col, tmp8, H_t)
+    if p[6]:
+        xc_, Jc_, Hc_ = x_t, J_t, H_t
+    else:
+        _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+        _hessian(x_c, J_c, line, col, tmp8, H_c)
+        xc_, Jc_, Hc_ = x_c, J_c, H_c
+    x_d, T, KT, Tinv, mode, bvec = p[7], p[8], p[9], p[11], p[12], p[13]
+    # the law g = (T J_c)^+ KT (x_d - x_c); du/dq_j = -KT J_c[:, j]
+    matmul_into(T, Jc_, A)
+    if not factor_normal(A, L, MAX_NORMAL_COND):
+        return False
+    for i in range(8):
+        acc = 0.0
+        for k in range(8):
+            acc += KT[i, k] * (x_d[k] - xc_[k])
+        u[i] = acc
+    solve_factored(A, L, u, g)
+    matmul_into(KT, Jc_, dv)
+    for i in range(8):
+        for j in range(n):
+            dv[i, j] = -dv[i, j]
+    _dpinv_apply(A, L, Hc_, T, u, dv, g, Jm, r, s, y, hv)
+    if mode == 4:
+        return True
+    c0 = math.cos(p[14] * t)
+    if c0 == 0.0:
+        return True
+    # the disturbance direction M^+ v at the true arm
+    if mode == 1:
+        matmul_into(Tinv, J_t, M)
+        for i in range(8):
+            acc = 0.0
+            for k in range(8):
+                acc += Tinv[i, k] * bvec[k]
+            v[i] = acc
+    else:
+        for i in range(8):
+            for j in range(n):
+                M[i, j] = J_t[i, j]
+        if mode == 0:
+            for i in range(8):
+                v[i] = bvec[i]
+        elif mode == 2:
+            _dq_mul(bvec[:8], x_t, v)
+            for i in range(8):
+                v[i] *= 0.5
+        else:
+            _dq_mul(x_t, bvec[:8], v)
+            for i in range(8):
+                v[i] *= 0.5
+    if not factor_normal(M, L2, MAX_NORMAL_COND):
+        return False
+    solve_factored(M, L2, v, g)
+    for j in range(n):
+        if mode == 2 or mode == 3:
+            for k in range(8):
+                col[k] = J_t[k, j]
+            if mode == 2:
+                _dq_mul(bvec[:8], col, tmp8)
+            else:
+                _dq_mul(col, bvec[:8], tmp8)
+            for k in range(8):
+                dv[k, j] = 0.5 * tmp8[k]
+        else:
+            for k in range(8):
+                dv[k, j] = 0.0
+    _dpinv_apply(M, L2, H_t, Tinv if mode == 1 else empty, v, dv, g, out, r, s, y, hv)
+    for i in range(n):
+        for j in range(n):
+            Jm[i, j] += c0 * out[i, j]
+    return True
+
+
+@njit(cache=True)
+def _exact_workspace(n):
+    return (np.empty((n, 8)), np.empty((3, 8)), np.empty(8), np.empty((8, n)), np.empty(8), np.empty((8, n)),
+            np.empty((8, n, n)), np.empty((8, n, n)), np.empty((n, 8)), np.empty((8, n)), np.empty((n, n)),
+            np.empty((n, n)), np.empty((8, n)), np.empty(8), np.empty(8), np.empty(n), np.empty(8),
+            np.empty((8, n)), np.empty(8), np.empty(8), np.empty(n), np.empty(8), np.empty(8), np.empty(8),
+            np.empty((n, n)))
+
+
+@njit(cache=True)
 def _jacobian(t, q, f0, p, w, Jm, mode):
     """``d f / d q`` by forward differences (``mode`` 0) or its stiff part (``mode`` 1)."""
     n = q.shape[0]
@@ -284,6 +476,7 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
     """
     n = q0.shape[0]
     w = _workspace(n)
+    ew = _exact_workspace(n)
     T = t_eval.shape[0]
     t = t_eval[0]
     t_end = t_eval[T - 1]
@@ -331,9 +524,10 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
             h = t_end - t
             last = True
         if need_jac:
-            used += _jacobian(t, y, f0, p, w, Jm, jac_mode)
             njev += 1
-            nfev += n if jac_mode == 0 else 0
+            if not (jac_mode == 2 and _jacobian_exact(t, y, p, Jm, ew)):
+                used += _jacobian(t, y, f0, p, w, Jm, 1 if jac_mode == 1 else 0)
+                nfev += 0 if jac_mode == 1 else n
             s = -freq * math.sin(freq * t)
             for i in range(n):
                 ft[i] = s * dirv[i]   # d f / d t (the disturbance's cosine)
@@ -426,14 +620,33 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
 @njit(cache=True)
 def outputs(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw):
     """The true pose, invariant error, command and disturbance velocity at the stored ``Q``."""
-    T, n = Q.shape
+    return _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, 0, Q.shape[0])
+
+
+def _outputs_chunked_impl(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, chunks):
+    # each output point is computed alone, so neither the chunking nor the thread count changes a bit
+    T = Q.shape[0]
+    used = np.zeros(chunks, dtype=np.int64)
+    for c in prange(chunks):
+        used[c] = _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw,
+                                 c * T // chunks, (c + 1) * T // chunks)
+    return used.sum()
+
+
+#: :func:`outputs` over the threads (one run's output grid split in chunks).
+outputs_parallel = njit(cache=True, parallel=True)(_outputs_chunked_impl)
+
+
+@njit(cache=True)
+def _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1):
+    n = Q.shape[1]
     w = _workspace(n)
     cmd = np.empty(n)
     dirv = np.empty(n)
     used = 0
     Tinv = p[11]
     x_d = p[7]
-    for k in range(T):
+    for k in range(k0, k1):
         q = np.ascontiguousarray(Q[k])
         _chains(q, q, p, w, True)
         if store_x:

@@ -361,7 +361,8 @@ def _omega_series(P, t):
 # --- public functions ---------------------------------------------------------------------------------
 
 def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injection="J+B", model_robot=None,
-                        rtol=FAST_RTOL, atol=FAST_ATOL, max_step=np.inf, max_steps=1_000_000, jacobian="fd", method="Rodas4P2"):
+                        rtol=FAST_RTOL, atol=FAST_ATOL, max_step=np.inf, max_steps=1_000_000, jacobian="exact",
+                        method="Rodas4P2", threads=None):
     """Robot model, compiled: same arguments and result as :func:`~dqlib.simulation.simulate_robot`.
 
     Parameters
@@ -387,12 +388,20 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
         Largest step of the integrator.
     max_steps : int
         Step limit (accepted and rejected).
-    jacobian : {"fd", "stiff"}
-        Rodas4's Jacobian: forward differences of the full right-hand side (the
-        default; Rosenbrock methods need the exact one for their order) or its
-        stiff part ``-(T J)^+ K T J`` only (cheaper per step, more steps).
+    jacobian : {"exact", "fd", "stiff"}
+        The Jacobian of the right-hand side the Rosenbrock method needs (exactly, for its
+        order): ``"exact"`` (the default) in closed form from the chain's second derivatives
+        ``d J_i / d q_j = 0.5 l_min(i,j) J_max(i,j)`` (``l_i`` the joint's line) and the
+        derivative of the normal-equations pseudo-inverse, falling back to forward
+        differences where a normal matrix is singular (an arm with more than 6 joints);
+        ``"fd"``: forward differences (``n`` more right-hand sides per step); ``"stiff"``:
+        only ``-(T J)^+ K T J`` (inexact: many more steps).
     method : {"Rodas4", "Rodas4P", "Rodas4P2"}
         The Rosenbrock method (:data:`dqlib._loop_kernels.METHODS`).
+    threads : int, optional
+        Threads for the outputs (the pose, error and velocities at each ``t_eval``,
+        computed point by point, so the result does not depend on it); the integration
+        itself is sequential.
 
     Returns
     -------
@@ -405,14 +414,18 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
     n, T = P["n"], t.size
     Q = np.empty((T, n))
     X, E, TD, DW = (a[0] for a in _out_arrays(1, T, n, flags))
-    start = time.perf_counter()
-    st = _lk.run_one(P["q0"][0], t, _params(P, 0), rtol, atol, _initial_step(t), float(max_step),
-                     int(max_steps), jac_mode, Q, X, E, TD, DW, flags, _method(method))
-    wall = time.perf_counter() - start
-    if st[0] != _lk.OK:
-        raise _integrator_error([0], np.array([st]), rtol, atol, method)
+    p = _params(P, 0)
+    with _Threads(threads) as th:
+        start = time.perf_counter()
+        st = _lk.rodas(P["q0"][0], t, p, rtol, atol, _initial_step(t), float(max_step), int(max_steps), jac_mode,
+                       Q, _method(method))
+        if st[0] != _lk.OK:
+            raise _integrator_error([0], np.array([st]), rtol, atol, method)
+        fallbacks = st[5] + _lk.outputs_parallel(Q, t, p, X, E, TD, DW, *map(bool, flags), 4 * th.count)
+        wall = time.perf_counter() - start
     info = {"method": f"{method} (numba)", "jacobian": jacobian, "rtol": rtol, "atol": atol, "steps": st[1],
-            "rejected": st[2], "nfev": st[3], "njev": st[4], "svd_fallbacks": st[5], "wall_time": wall,
+            "rejected": st[2], "nfev": st[3], "njev": st[4], "svd_fallbacks": int(fallbacks), "wall_time": wall,
+            "threads": th.count,
             "theta_dot_disturbance": DW, "controller": getattr(P["controllers"][0], "name", None),
             "injection": injection}
     return Trajectory(t=t, e=E, omega=_omega_series(P, t)[0], model="robot", q=Q, x=X, theta_dot=TD, info=info)
@@ -424,10 +437,13 @@ def _method(method):
     return _lk.METHODS.index(method)
 
 
+_JACOBIANS = {"fd": 0, "stiff": 1, "exact": 2}
+
+
 def _jac_mode(jacobian):
-    if jacobian not in ("fd", "stiff"):
-        raise ValueError(f"jacobian must be 'fd' or 'stiff', got {jacobian!r}")
-    return 0 if jacobian == "fd" else 1
+    if jacobian not in _JACOBIANS:
+        raise ValueError(f"jacobian must be one of {sorted(_JACOBIANS)}, got {jacobian!r}")
+    return _JACOBIANS[jacobian]
 
 
 def _initial_step(t):
@@ -456,7 +472,7 @@ def _single_prepare(robot, controller, q0, x_d, B, omega, t_eval, injection, mod
 
 def simulate_robot_batch(robot, controllers, q0, x_d, B, omega, t_eval, *, base=None, injection="J+B",
                          threads=None, model_robot=None, rtol=FAST_RTOL, atol=FAST_ATOL, max_step=np.inf,
-                         max_steps=1_000_000, jacobian="fd", method="Rodas4P2", store=_STORE, on_failure="raise"):
+                         max_steps=1_000_000, jacobian="exact", method="Rodas4P2", store=_STORE, on_failure="raise"):
     """Many robot-model runs in one call (compiled, in parallel threads).
 
     Every per-run argument may be shared (one value) or stacked on a leading

@@ -116,10 +116,92 @@ def test_batch_base_frames_and_model_robot(s, ctrl):
     assert np.allclose(m.q[0], plain.q, rtol=0, atol=1e-12)
 
 
+def _central_jacobian(fn, q, h=1e-6):
+    cols = []
+    for j in range(q.size):
+        dq = np.zeros_like(q)
+        dq[j] = h
+        cols.append((fn(q + dq) - fn(q - dq)) / (2 * h))
+    return np.stack(cols, axis=-1)
+
+
+@pytest.mark.parametrize("convention", ["standard", "modified"])
+def test_chain_second_derivatives_match_central_differences(convention):
+    """d J_i / d q_j = 0.5 l_min(i,j) J_max(i,j) (the closed-form Jacobian's Hessian), prismatic joints too."""
+    from dqlib import _loop_kernels as lk
+    from test_kinematics import random_arm
+
+    robot, rng = random_arm(7, convention, n=5, with_prismatic=True)
+    n = robot.dof
+    for _ in range(3):
+        q = rng.uniform(-1, 1, n)
+        x, J = robot.fkm(q), np.ascontiguousarray(robot.pose_jacobian(q))
+        H = np.empty((8, n, n))
+        lk._hessian(x, J, np.empty((n, 8)), np.empty(8), np.empty(8), H)
+        ref = _central_jacobian(robot.pose_jacobian, q)
+        assert np.abs(H - ref).max() <= 1e-8 * np.abs(ref).max()
+        assert np.array_equal(H, H.transpose(0, 2, 1))
+
+
+@pytest.mark.parametrize("injection", ["J+B", "N+Bw", "twist-base", "twist-tool", "joint"])
+@pytest.mark.parametrize("model_error", [False, True])
+def test_closed_form_rhs_jacobian_matches_central_differences(s, ctrl, injection, model_error):
+    """The Jacobian Rodas4P2 uses (jacobian="exact") against central differences of the compiled right-hand side."""
+    from dqlib import _loop_kernels as lk, closedloop as cl
+    from dqlib.studies import perturbed_robots
+
+    rng = np.random.default_rng(5)
+    B = {"joint": rng.normal(size=(6, 1)), "twist-base": np.array([[0, 1.0, 0.3, 0, 0, 0.2, 0.1, 0.4]]).T,
+         "twist-tool": np.array([[0, 0.2, -0.5, 0.1, 0, 0.3, 0.0, -0.2]]).T}.get(injection, s.B)
+    model = perturbed_robots(s.robot, 1, seed=3, length_sd=1e-2, angle_sd=1e-2)[0] if model_error else None
+    P, _, _ = cl._single_prepare(s.robot, ctrl, s.q_init, s.x_d, B, s.omega, time_grid(1.0, 0.1), injection, model)
+    p = cl._params(P, 0)
+    w = lk._workspace(6)
+
+    def rhs(q, t=0.7):
+        f = np.empty(6)
+        lk._rhs(t, np.ascontiguousarray(q), p, w, f, np.empty(6), np.empty(6))
+        return f
+
+    for _ in range(3):
+        q = s.q_init + 0.1 * rng.normal(size=6)
+        Jm = np.empty((6, 6))
+        assert lk._jacobian_exact(0.7, q, p, Jm, lk._exact_workspace(6))
+        ref = _central_jacobian(rhs, q)
+        assert np.abs(Jm - ref).max() <= 1e-7 * np.abs(ref).max()
+
+
+def test_exact_and_finite_difference_jacobians_give_the_same_run(s, ctrl):
+    """Both Jacobians drive Rodas4P2 to the same trajectory (they differ by the difference quotient's error)."""
+    t = time_grid(2.0, 1e-2)
+    exact = simulate_robot_fast(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, jacobian="exact")
+    fd = simulate_robot_fast(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, jacobian="fd")
+    assert np.abs(exact.q - fd.q).max() <= 1e-8 * np.abs(fd.q).max()
+    assert exact.info["nfev"] < fd.info["nfev"] / 1.5          # no n extra right-hand sides per step
+
+
+def test_a_redundant_arm_falls_back_to_difference_quotients():
+    """A 7-joint arm (J^T J singular everywhere): the exact Jacobian declines and the run still converges."""
+    import dqlib
+
+    pi = np.pi
+    dh = [[0.0] * 7, [0.31, 0, 0.4, 0, 0.39, 0, 0.078], [0.0] * 7, [pi / 2, -pi / 2, -pi / 2, pi / 2, pi / 2, -pi / 2, 0]]
+    arm = dqlib.SerialManipulator(dh, name="seven joints")
+    q_d = np.array([0.3, 0.6, -0.2, -1.2, 0.1, 0.8, 0.0])
+    x_d, B = arm.fkm(q_d), np.ones((8, 1))
+    gain = closed_form_gain(dqlib.disturbance_gain(x_d, B), 0.002, 2.37)
+    t = np.concatenate([[0.0], np.geomspace(1e-5, 0.2, 60)])
+    fast = simulate_robot_fast(arm, HInfController(gain), q_d + 0.2, x_d, B, section_v().omega, t)
+    ref = simulate_robot(arm, HInfController(gain), q_d + 0.2, x_d, B, section_v().omega, t, method="Radau",
+                         rtol=1e-11, atol=1e-13)
+    assert fast.info["nfev"] > 7 * fast.info["njev"]          # difference quotients were used
+    assert np.abs(fast.q - ref.q).max() <= 1e-7 * np.abs(ref.q).max()
+
+
 _THREADS_SCRIPT = textwrap.dedent("""
     import sys, numpy as np
     from dqlib import HInfController, closed_form_gain, section_v
-    from dqlib.closedloop import simulate_robot_batch, simulate_sampled_batch
+    from dqlib.closedloop import simulate_robot_batch, simulate_robot_fast, simulate_sampled_batch
     from dqlib.experiment import ALPHA, time_grid
     s = section_v(); c = HInfController(closed_form_gain(s.Bw, s.gamma, ALPHA))
     rng = np.random.default_rng(1)
@@ -129,9 +211,10 @@ _THREADS_SCRIPT = textwrap.dedent("""
         b = simulate_robot_batch(s.robot, c, q0, s.x_d, s.B, s.omega, time_grid(0.5, 1e-2), threads=th)
         d = simulate_sampled_batch(s.robot, c, q0, s.x_d, s.B, s.omega, h=1e-3, t1=0.5, encoder_noise=1e-4,
                                    seed=3, threads=th)
-        out[th] = (b.q, d.q, b.info["threads"])
-    assert out[2][2] == 2, out[2][2]
-    assert np.array_equal(out[1][0], out[2][0]) and np.array_equal(out[1][1], out[2][1])
+        f = simulate_robot_fast(s.robot, c, s.q_init, s.x_d, s.B, s.omega, time_grid(0.5, 1e-3), threads=th)
+        out[th] = (b.q, d.q, b.info["threads"], f.e, f.theta_dot, f.info["threads"])
+    assert out[2][2] == 2 and out[2][5] == 2, out[2]
+    assert all(np.array_equal(a, b) for a, b in zip(out[1][:2] + out[1][3:5], out[2][:2] + out[2][3:5]))
     print("identical")
 """)
 
