@@ -59,6 +59,7 @@ from .metrics import (
     l2_gain,
     match_baseline_gain,
     noise_to_error_ratio,
+    noise_to_error_ratios,
 )
 from .experiment import SectionV, section_v
 from . import output

@@ -646,9 +646,17 @@ def _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store
     used = 0
     Tinv = p[11]
     x_d = p[7]
+    frames, tmp, x_t, J_t, x_c, J_c = w[0], w[1], w[2], w[3], w[4], w[5]
+    # the pose alone unless a velocity is asked for (the Jacobians cost about three times the pose)
+    true_jacobian = store_dw or (store_td and p[6])
     for k in range(k0, k1):
         q = np.ascontiguousarray(Q[k])
-        _chains(q, q, p, w, True)
+        _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, true_jacobian)
+        if store_td and not p[6]:
+            _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+        elif store_td:
+            x_c[:] = x_t
+            J_c[:, :] = J_t
         if store_x:
             X[k] = w[2]
         if store_e:

@@ -313,8 +313,10 @@ def _index(flags, N):
 
 
 def _out_arrays(N, T, n, flags):
+    # np.empty, not np.full: the kernels write every entry of a run that succeeds, and the callers set a
+    # failed or diverged run to NaN from where it stopped (filling first would write every page twice)
     shapes = [(8,), (8,), (n,), (n,)]
-    return [np.full((N, T) + s, np.nan) if f else np.empty((1, 1) + s) for f, s in zip(flags, shapes)]
+    return [np.empty((N, T) + s) if f else np.empty((1, 1) + s) for f, s in zip(flags, shapes)]
 
 
 class _Threads:
@@ -520,7 +522,7 @@ def simulate_robot_batch(robot, controllers, q0, x_d, B, omega, t_eval, *, base=
     flags = _store_flags(store)
     P = _prepare(robot, controllers, q0, x_d, B, omega, base=base, injection=injection, model_robot=model_robot)
     N, n, T = P["N"], P["n"], t.size
-    Q = np.full((N, T, n), np.nan)
+    Q = np.empty((N, T, n))
     X, E, TD, DW = _out_arrays(N, T, n, flags)
     stats = np.zeros((N, 7))
     with _Threads(threads) as th:
@@ -659,7 +661,7 @@ def simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, dela
     sigma, seeds = _noise(encoder_noise, seed, N)
     T = steps + 1
     t = np.arange(T) * float(h)
-    Q = np.full((N, T, n), np.nan)
+    Q = np.empty((N, T, n))
     X, E, TD, DW = _out_arrays(N, T, n, flags)
     stats = np.zeros((N, 3))
     with _Threads(threads) as th:

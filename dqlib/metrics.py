@@ -8,7 +8,7 @@ import numpy as np
 from .controllers import KinematicController, as_controller
 from ._validation import as_array, as_disturbance_matrix, as_gain_matrix, as_positive_scalar, as_times, check_shape
 
-__all__ = ["noise_to_error_ratio", "l2_gain", "hinf_norm", "frequency_response", "control_effort",
+__all__ = ["noise_to_error_ratio", "noise_to_error_ratios", "l2_gain", "hinf_norm", "frequency_response", "control_effort",
            "match_baseline_gain"]
 
 
@@ -54,6 +54,42 @@ def noise_to_error_ratio(t, e, omega):
     """
     t, e, omega = _check_series(t, e, omega)
     return _trapezoid(np.linalg.norm(e, axis=1), t) / _trapezoid(np.linalg.norm(omega, axis=1), t)
+
+
+def noise_to_error_ratios(t, e, omega):
+    """:func:`noise_to_error_ratio` of many runs on one time grid, in one pass.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+        Strictly increasing times.
+    e : array_like, shape (N, T, k)
+        The error of each run; a run with a non-finite entry gets ``inf`` (it diverged).
+    omega : array_like, shape (T, m) or (N, T, m)
+        The disturbance, shared or one per run (not identically zero).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+    """
+    t = as_times(t, "t")
+    e = np.asarray(e, dtype=float)
+    omega = as_array(omega, "omega")
+    if e.ndim != 3 or e.shape[1] != t.size:
+        raise ValueError(f"e must have shape (N, T, k) with T = {t.size} (one row per time in t), got {e.shape}")
+    if omega.ndim == 2:
+        omega = omega[None]
+    if omega.ndim != 3 or omega.shape[1] != t.size or omega.shape[0] not in (1, e.shape[0]):
+        raise ValueError(f"omega must have shape (T, m) or (N, T, m) with T = {t.size} and N = {e.shape[0]}, "
+                         f"got {omega.shape}")
+    if not np.all(np.any(omega, axis=(1, 2))):
+        raise ValueError("omega is identically zero (for some run): the ratio is undefined")
+    w = 0.5 * np.diff(t)
+    trap = lambda y: (y[:, 1:] + y[:, :-1]) @ w
+    finite = np.all(np.isfinite(e), axis=(1, 2))
+    num = trap(np.linalg.norm(np.where(finite[:, None, None], e, 0.0), axis=2))
+    ratio = num / trap(np.linalg.norm(omega, axis=2))
+    return np.where(finite, ratio, np.inf)
 
 
 def l2_gain(t, e, omega):

@@ -48,6 +48,7 @@ import math
 from numbers import Integral
 
 import numpy as np
+from numba import njit
 
 from ._validation import as_array, as_disturbance_matrix, as_positive_scalar
 
@@ -192,10 +193,14 @@ def euler_matrices(K, Bw, h):
 
 def _disturbance_increments(omega, t, h, m, hold):
     """``h omega(t_k)`` (Euler) or ``int_{t_k}^{t_k+h} omega`` (ZOH) for each sample time."""
+    cosine = hasattr(omega, "amplitude") and hasattr(omega, "frequency")
     if hold == "euler":
-        w = np.array([np.atleast_1d(np.asarray(omega(ti), dtype=float)) for ti in t])
+        if cosine:
+            w = np.outer(np.cos(float(omega.frequency) * t), np.atleast_1d(np.asarray(omega.amplitude, dtype=float)))
+        else:
+            w = np.array([np.atleast_1d(np.asarray(omega(ti), dtype=float)) for ti in t])
         return h * w, w
-    if hasattr(omega, "amplitude") and hasattr(omega, "frequency"):
+    if cosine:
         a = np.atleast_1d(np.asarray(omega.amplitude, dtype=float))
         f = float(omega.frequency)
         if f == 0:
@@ -278,17 +283,29 @@ def simulate_sampled_error(K, Bw, omega, *, h, t1, e0=None, delay=0, hold="euler
         inc, w = _disturbance_increments(omega, t, h, m, hold)
         if inc.shape != (t.size, m):
             raise ValueError(f"omega(t) must return an array of shape ({m},)")
-    drive = inc @ Bw.T
-    hK = h * K
+    drive = np.ascontiguousarray(inc @ Bw.T)
     e = np.empty((t.size, n))
-    e[0] = e0
-    for k in range(steps):
-        past = e[k - d] if k >= d else e0
-        e[k + 1] = e[k] - hK @ past - drive[k]
-        if not np.abs(e[k + 1]).max() < _DIVERGED:
-            e[k + 1:] = np.inf            # an unstable run is stopped before it overflows
-            break
+    _error_recursion(np.ascontiguousarray(h * K), drive, np.ascontiguousarray(e0, dtype=float), d, e)
     return t, e, w
+
+
+@njit(cache=True)
+def _error_recursion(hK, drive, e0, d, e):
+    """``e_{k+1} = e_k - hK e_{k-d} - drive_k`` into ``e`` (``e_{j<0} = e0``); ``inf`` once past 1e100."""
+    n = e0.shape[0]
+    e[0] = e0
+    for k in range(e.shape[0] - 1):
+        past = e[k - d] if k >= d else e0
+        big = 0.0
+        for i in range(n):
+            acc = e[k, i] - drive[k, i]
+            for j in range(n):
+                acc -= hK[i, j] * past[j]
+            e[k + 1, i] = acc
+            big = max(big, abs(acc)) if acc == acc else math.inf
+        if not big < _DIVERGED:
+            e[k + 1:] = np.inf            # an unstable run is stopped before it overflows
+            return
 
 
 def simulate_sampled_error_exact_check(K, Bw, amplitude, frequency, h, steps, e0):

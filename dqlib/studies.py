@@ -38,6 +38,7 @@ compiled batched simulators of :mod:`dqlib.closedloop`.
 
 from dataclasses import dataclass, field
 import math
+import numbers
 
 import numpy as np
 
@@ -52,7 +53,8 @@ __all__ = [
     "injection_matrix", "disturbance_for", "moved_setup", "random_base_frames",
     "linearised_ratio", "linearised_dc_ratio", "linearised_hinf",
     "ratio_constant_linearised", "cancelling_joint_speed", "perturbed_dh", "perturbed_robots",
-    "InjectionResult", "SampledRuns", "sampled_batch", "pose_errors", "effort_ratios",
+    "InjectionResult", "SampledRuns", "sampled_batch", "pose_errors", "run_summary", "effort_ratios",
+    "nearby_starts", "value_if_robust",
     "frame_study_linearised", "claim", "record",
 ]
 
@@ -565,6 +567,8 @@ class SampledRuns:
         Indices of the runs that diverged.
     backend : str
         Which simulator ran them.
+    x : numpy.ndarray, shape (N, T, 8)
+        The true poses (None unless asked for with ``store``).
     """
 
     t: np.ndarray
@@ -573,10 +577,11 @@ class SampledRuns:
     theta_dot: np.ndarray
     diverged: np.ndarray
     backend: str
+    x: np.ndarray = None
 
 
 def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, joint_speed_limit=None,
-                  injection="J+B", model_robot=None, encoder_noise=0.0, seed=None):
+                  injection="J+B", model_robot=None, encoder_noise=0.0, seed=None, store=("e", "theta_dot")):
     """Sampled-data runs of the arm with :func:`dqlib.closedloop.simulate_sampled_batch` (Euler hold).
 
     One controller with a stack of ``q0`` (N, n) is repeated for the N runs.  Bad input (``h <= 0``, a
@@ -587,6 +592,9 @@ def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, join
     ----------
     robot, controllers, q0, x_d, B, omega, h, t1, delay, joint_speed_limit, injection, model_robot, encoder_noise, seed
         As for :func:`dqlib.closedloop.simulate_sampled_batch`.
+    store : tuple of str
+        Which of ``"x", "e", "theta_dot"`` to keep (what is not kept is None; memory is
+        ``8 N T`` bytes per number stored per sample).
 
     Returns
     -------
@@ -600,9 +608,9 @@ def sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, join
         controllers = [controllers] * q0_arr.shape[0]     # stack explicitly: N is then unambiguous
     run = simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, h=h, t1=t1, delay=delay,
                                  joint_speed_limit=joint_speed_limit, model_robot=model_robot,
-                                 encoder_noise=encoder_noise, seed=seed, injection=injection)
+                                 encoder_noise=encoder_noise, seed=seed, injection=injection, store=store)
     return SampledRuns(t=run.t, q=run.q, e=run.e, theta_dot=run.theta_dot, diverged=run.info["diverged"],
-                       backend="dqlib.closedloop.simulate_sampled_batch")
+                       backend="dqlib.closedloop.simulate_sampled_batch", x=run.x)
 
 
 def pose_errors(x, x_d):
@@ -620,3 +628,99 @@ def pose_errors(x, x_d):
     r = algebra._qmul(x[..., :4] * np.array([1.0, -1, -1, -1]), np.broadcast_to(np.asarray(x_d)[:4], x[..., :4].shape))
     angle = 2 * np.arccos(np.clip(np.abs(r[..., 0]), 0.0, 1.0))
     return np.linalg.norm(p, axis=-1), angle
+
+
+def run_summary(t, e, x, x_d, omega, *, window=None, settled=0.1):
+    """What pages 15 and 16 report of a stack of runs: ratio, final pose error, and whether each settled.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+        Times.
+    e : array_like, shape (N, T, 8)
+        Invariant error of each run (non-finite where a run diverged).
+    x : array_like, shape (N, T, 8)
+        True poses.
+    x_d : array_like, shape (8,)
+        The target.
+    omega : array_like, shape (T, m)
+        The disturbance on ``t`` (for the ratio, :func:`dqlib.metrics.noise_to_error_ratios`).
+    window : float, optional
+        Length (s) of the final window over which the pose errors are maximised (the whole run
+        if None).
+    settled : float
+        A run is ``stable`` when it stays finite and ``||vec e|| < settled`` over the window.
+
+    Returns
+    -------
+    dict
+        ``ratio`` (N,) (``inf`` for a run with a non-finite error), ``pos_mm`` and ``rot_deg`` (N,) (largest
+        position and rotation error in the window; ``inf`` for a run whose pose is not finite there),
+        ``stable`` (N,) bool.
+    """
+    from .metrics import noise_to_error_ratios
+
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(e, dtype=float)
+    last = t >= (t[-1] - window if window is not None else t[0])
+    finite = np.all(np.isfinite(e), axis=(1, 2))
+    tail = np.linalg.norm(np.where(np.isfinite(e[:, last]), e[:, last], np.inf), axis=2).max(axis=1)
+    stable = finite & (tail < settled)
+    ratio = noise_to_error_ratios(t, e, omega)
+    xs = np.asarray(x, dtype=float)[:, last]
+    ok = np.all(np.isfinite(xs), axis=(1, 2))
+    dp, ang = pose_errors(np.where(ok[:, None, None], xs, np.asarray(x_d, dtype=float)), x_d)
+    pos, rot = np.where(ok, 1e3 * dp.max(axis=1), np.inf), np.where(ok, np.degrees(ang.max(axis=1)), np.inf)
+    return dict(ratio=ratio, pos_mm=pos, rot_deg=rot, stable=stable)
+
+
+#: Size (rad) of the start perturbations :func:`nearby_starts` adds: far below any physical meaning, far above
+#: round-off, so that a run that amplifies round-off shows it.
+NEARBY = 1e-10
+
+
+def nearby_starts(q0, copies=3, seed=0):
+    """``q0`` and ``copies - 1`` starts within :data:`NEARBY` rad of it (seeded), stacked (copies, n).
+
+    A sampled loop with a violent transient (a period-``h`` jump of ``h`` times thousands of rad/s)
+    or a saturated arm that cannot hold its target amplifies the last digit of the arithmetic, so
+    that its peaks and ratios differ between machines.  Running the same case from these starts
+    tells such a result apart from a reproducible one (:func:`value_if_robust`).
+
+    Parameters
+    ----------
+    q0 : array_like, shape (n,)
+    copies : int
+        Number of starts, >= 2.
+    seed : int
+    """
+    q0 = np.asarray(q0, dtype=float)
+    if q0.ndim != 1 or not np.all(np.isfinite(q0)):
+        raise ValueError(f"q0 must be a finite (n,) vector of joint angles, got shape {q0.shape}")
+    if not (isinstance(copies, numbers.Integral) and copies >= 2):
+        raise ValueError(f"copies must be an integer >= 2 (one start and at least one neighbour), got {copies!r}")
+    rng = np.random.default_rng(seed)
+    out = np.tile(q0, (copies, 1))
+    out[1:] += NEARBY * rng.standard_normal((copies - 1, q0.size))
+    return out
+
+
+def value_if_robust(values, rtol=1e-6):
+    """The first of ``values`` (one per start of :func:`nearby_starts`) if they agree to ``rtol``, else None.
+
+    Parameters
+    ----------
+    values : array_like, shape (copies,)
+        The same quantity from runs started within :data:`NEARBY` rad of each other.
+    rtol : float
+        Agreement needed, relative to the largest magnitude (infinite values must all be equal).
+    """
+    v = np.asarray(values, dtype=float)
+    if v.ndim != 1 or v.size < 2:
+        raise ValueError(f"values must hold one value per start (at least 2), got shape {v.shape}")
+    if np.any(np.isnan(v)):
+        return None
+    if np.any(np.isinf(v)):
+        return float(v[0]) if np.all(v == v[0]) else None
+    scale = np.abs(v).max()
+    return float(v[0]) if v.max() - v.min() <= rtol * scale else None

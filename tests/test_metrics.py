@@ -72,3 +72,25 @@ def test_bad_series():
         l2_gain(t, np.ones((5, 8)), np.zeros((5, 1)))
     with pytest.raises(ValueError, match="increasing"):
         l2_gain(t[::-1], np.ones((5, 8)), np.ones((5, 1)))
+
+
+def test_batched_ratio_equals_the_one_run_ratio_and_marks_diverged_runs():
+    from dqlib.metrics import noise_to_error_ratios
+
+    rng = np.random.default_rng(4)
+    t = np.linspace(0.0, 2.0, 301)
+    e = rng.normal(size=(5, t.size, 8))
+    e[3, 200:] = np.nan
+    w = np.cos(3 * t)[:, None] * np.array([1.0, 0.5])
+    batch = noise_to_error_ratios(t, e, w)
+    for i in (0, 1, 2, 4):
+        assert batch[i] == pytest.approx(noise_to_error_ratio(t, e[i], w), rel=1e-13)
+    assert batch[3] == np.inf
+    per_run = noise_to_error_ratios(t, e, np.stack([w, 2 * w, w, w, w]))
+    assert per_run[1] == pytest.approx(batch[1] / 2, rel=1e-13)
+    with pytest.raises(ValueError, match="e must have shape"):
+        noise_to_error_ratios(t, e[0], w)
+    with pytest.raises(ValueError, match="omega must have shape"):
+        noise_to_error_ratios(t, e, w[:-1])
+    with pytest.raises(ValueError, match="identically zero"):
+        noise_to_error_ratios(t, e, 0 * w)

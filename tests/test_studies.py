@@ -180,3 +180,49 @@ def test_reference_sampled_arm_matches_the_compiled_one(setup):
     run = closedloop.simulate_sampled_batch(setup.robot, design, setup.q_init, setup.x_d, setup.B, setup.omega, **kw)
     np.testing.assert_allclose(run.q[0], q[0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(run.theta_dot[0][:-1], td[0][:-1], rtol=0, atol=1e-8)
+
+
+def test_run_summary_reports_ratio_pose_error_and_settling(setup):
+    """run_summary against the one-run functions it batches, with a settled, an unsettled and a diverged run."""
+    from dqlib import noise_to_error_ratio
+
+    t = np.linspace(0.0, 1.0, 201)
+    rng = np.random.default_rng(8)
+    q = setup.q_desired + 1e-3 * rng.normal(size=(3, t.size, 6))
+    x = setup.robot.fkm(q)
+    e = 1e-3 * rng.normal(size=(3, t.size, 8))
+    e[1, -1] = 0.5                                   # not settled in the window
+    e[2, 50:] = np.nan                               # diverged
+    x[2, 50:] = np.nan
+    w = np.cos(5 * t)[:, None]
+    out = st.run_summary(t, e, x, setup.x_d, w, window=0.2)
+    assert out["stable"].tolist() == [True, False, False]
+    assert out["ratio"][0] == pytest.approx(noise_to_error_ratio(t, e[0], w), rel=1e-13)
+    assert out["ratio"][1] == pytest.approx(noise_to_error_ratio(t, e[1], w), rel=1e-13)
+    assert np.isinf(out["ratio"][2]) and np.isinf(out["pos_mm"][2]) and np.isinf(out["rot_deg"][2])
+    dp, ang = st.pose_errors(x[0, t >= 0.8], setup.x_d)
+    assert out["pos_mm"][0] == pytest.approx(1e3 * dp.max(), rel=1e-13)
+    assert out["rot_deg"][0] == pytest.approx(np.degrees(ang.max()), rel=1e-13)
+
+
+def test_nearby_starts_tell_an_erratic_run_from_a_smooth_one(setup):
+    """A saturated arm that cannot hold the target scatters from starts 1e-10 rad apart; a stable loop does not."""
+    starts = st.nearby_starts(setup.q_desired, 3, seed=1)
+    assert starts.shape == (3, 6) and np.array_equal(starts[0], setup.q_desired)
+    assert 0 < np.abs(starts[1:] - setup.q_desired).max() < 1e-8
+    cor = ex.corollary1_design(ex.ALPHA)
+    ratios = {}
+    for scale in (0.5, 4.0):
+        run = closedloop.simulate_sampled_batch(setup.robot, [cor] * 3, starts, setup.x_d, setup.B, setup.omega,
+                                                h=2.5e-4, t1=4.0, joint_speed_limit=scale * st.SMART5_SIX_JOINT_SPEED_LIMITS,
+                                                store=("e",))
+        w = setup.disturbance_amplitude * np.cos(setup.disturbance_frequency * run.t)[:, None]
+        ratios[scale] = dqlib.noise_to_error_ratios(run.t, run.e, w)
+    assert st.value_if_robust(ratios[0.5]) is None and ratios[0.5].min() > 10 * ex.GAMMA
+    assert st.value_if_robust(ratios[4.0]) == pytest.approx(ratios[4.0][0], rel=0)
+    assert st.value_if_robust([np.inf, np.inf]) == np.inf and st.value_if_robust([1.0, np.inf]) is None
+    assert st.value_if_robust([1.0, np.nan]) is None
+    with pytest.raises(ValueError, match="copies"):
+        st.nearby_starts(setup.q_desired, 1)
+    with pytest.raises(ValueError, match="one value per start"):
+        st.value_if_robust([1.0])
