@@ -17,9 +17,9 @@ chain is :func:`dqlib._kernels._chain`.
 
 The integrator is Rodas4 (Hairer & Wanner, *Solving ODEs II*, Sect. IV.7: a stiffly
 accurate, L-stable Rosenbrock method of order 4 with an embedded order-3 estimate and
-its order-3 dense output), with the Jacobian of the full right-hand side by forward
-differences (``jac=0``; Rosenbrock methods need the exact Jacobian for their order)
-or the stiff part ``-(T J_c)^+ K T J_t`` only (``jac=1``).  Step control as in
+its order-3 dense output), with the Jacobian of the full right-hand side in closed form
+(``jac=2``, :func:`_jacobian_exact`), by forward differences (``jac=0``; Rosenbrock methods
+need the exact Jacobian for their order) or the stiff part ``-(T J_c)^+ K T J_t`` only (``jac=1``).  Step control as in
 Hairer's RODAS: ``err = rms(k6 / (atol + rtol max(|q0|, |q1|)))``,
 ``h_new = h min(6, max(0.2, 0.9 err^(-1/4)))``.
 """

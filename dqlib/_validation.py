@@ -44,6 +44,9 @@ __all__ = [
     "as_times",
     "as_positive_scalar",
     "as_broadcast_shape",
+    "as_delay",
+    "as_speed_limits",
+    "as_noise_sizes",
 ]
 
 #: Tolerance for "unit" dual quaternions: ``2**20`` machine epsilons
@@ -435,3 +438,92 @@ def as_broadcast_shape(arrays, names, core_dims=0):
         listing = " and ".join(f"{n} {s}" for n, s in zip(names, shapes))
         what = "leading shapes" if core_dims else "shapes"
         raise ValueError(f"{what} of {listing} do not broadcast") from exc
+
+
+def as_delay(d, name="delay"):
+    """Return a delay in whole periods as an int; ``ValueError`` unless it is an integer >= 0.
+
+    An integral float (``2.0``) is accepted; a bool, a string, ``1.5``, ``-1`` or NaN is not.
+
+    Parameters
+    ----------
+    d : int
+        Delay in periods.
+    name : str
+        The argument's name, used in error messages.
+    """
+    if isinstance(d, bool) or not isinstance(d, (numbers.Integral, float, np.floating)):
+        raise ValueError(f"{name} must be a non-negative integer number of periods, got {d!r}")
+    if not math.isfinite(d) or d < 0 or int(d) != d:
+        raise ValueError(f"{name} must be a non-negative integer number of periods, got {d!r}")
+    return int(d)
+
+
+def as_speed_limits(limits, n, name="joint_speed_limit", runs=None):
+    """Return per-joint speed limits (rad/s) as a float array of shape (n,) or, with ``runs``, (runs, n).
+
+    Every limit must be > 0; ``inf`` means no limit on that joint.  A scalar applies to
+    every joint (and run); with ``runs`` an (n,) vector is shared by every run.
+
+    Parameters
+    ----------
+    limits : float or array_like, shape (n,) or (runs, n)
+        Speed limits (rad/s).
+    n : int
+        Number of joints.
+    name : str
+        The argument's name, used in error messages.
+    runs : int, optional
+        Number of runs of a batch.
+    """
+    if limits is None or isinstance(limits, (str, bytes, bool)):
+        raise ValueError(f"{name} must be numeric (rad/s per joint; inf for no limit), got {type(limits).__name__}")
+    try:
+        lim = np.array(limits, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric (rad/s per joint; inf for no limit), got "
+                         f"{type(limits).__name__}") from exc
+    if np.any(np.isnan(lim)) or np.any(lim <= 0):
+        raise ValueError(f"{name} must be > 0 for every joint (rad/s; inf for no limit), got {lim.tolist()}")
+    if lim.ndim == 0:
+        lim = np.full(n, float(lim))
+    if runs is None:
+        if lim.shape != (n,):
+            raise ValueError(f"{name} must be a scalar or have shape ({n},), got {lim.shape}")
+        return lim
+    if lim.shape == (n,):
+        return np.array(np.broadcast_to(lim, (runs, n)), order="C")
+    if lim.shape != (runs, n):
+        raise ValueError(f"{name} must be a scalar, ({n},) or (N, {n}) = ({runs}, {n}), got {lim.shape}")
+    return np.ascontiguousarray(lim)
+
+
+def as_noise_sizes(size, name="encoder_noise", runs=None):
+    """Return a noise (or error) standard deviation: a float, or with ``runs`` a (runs,) array; finite, >= 0.
+
+    Parameters
+    ----------
+    size : float or array_like, shape (runs,)
+        Standard deviation(s); one per run only when ``runs`` is given.
+    name : str
+        The argument's name, used in error messages.
+    runs : int, optional
+        Number of runs of a batch.
+    """
+    if size is None or isinstance(size, (str, bytes, bool)):
+        raise ValueError(f"{name} must be a number (a standard deviation), got {size!r}")
+    try:
+        sigma = np.array(size, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number (a standard deviation), got {size!r}") from exc
+    if not np.all(np.isfinite(sigma)) or np.any(sigma < 0):
+        raise ValueError(f"{name} must be finite and >= 0, got {sigma.tolist()}")
+    if runs is None:
+        if sigma.ndim != 0:
+            raise ValueError(f"{name} must be a scalar, got shape {sigma.shape}")
+        return float(sigma)
+    if sigma.ndim == 0:
+        return np.full(runs, float(sigma))
+    if sigma.shape != (runs,):
+        raise ValueError(f"{name} must be a scalar or one per run ({runs},), got {sigma.shape}")
+    return np.ascontiguousarray(sigma)

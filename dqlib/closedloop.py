@@ -7,9 +7,9 @@ and the integrator compiled with numba (:mod:`dqlib._loop_kernels`): no Python
 runs per step.
 
 - :func:`simulate_robot_fast`: one continuous-time run, same arguments and
-  result as :func:`~dqlib.simulation.simulate_robot`; Rodas4 (a stiffly
-  accurate, L-stable Rosenbrock method of order 4, Hairer & Wanner) with a
-  finite-difference Jacobian of the full right-hand side.
+  result as :func:`~dqlib.simulation.simulate_robot`; Rodas4P2 (a stiffly
+  accurate, L-stable Rosenbrock method of order 4, Hairer & Wanner; Steinebach)
+  with the Jacobian of the full right-hand side in closed form.
 - :func:`simulate_robot_batch`: many continuous-time runs in one call, in
   parallel threads (numba ``prange``; each run is computed by the same code
   whatever the number of threads, so the results do not depend on it).
@@ -47,7 +47,8 @@ import time
 import numpy as np
 
 from . import _loop_kernels as _lk
-from ._validation import as_array, as_unit_dual_quaternion
+from ._validation import (as_array, as_delay, as_noise_sizes, as_positive_scalar, as_speed_limits,
+                          as_unit_dual_quaternion)
 from .controllers import KinematicController, as_controller, hinf_T
 from .simulation import Trajectory, check_singular_start
 
@@ -553,14 +554,12 @@ _HOLDS = {"euler": 0, "zoh": 1}
 
 
 def _sampled_checks(h, t1, delay, hold, substeps):
-    for value, name in ((h, "h"), (t1, "t1")):
-        if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a finite number > 0 (seconds), got {value!r}")
+    h = as_positive_scalar(h, "h", hint="(seconds)")
+    t1 = as_positive_scalar(t1, "t1", hint="(seconds)")
     steps = int(round(t1 / h))
     if steps < 1 or abs(steps * h - t1) > 1e-9 * t1:
         raise ValueError(f"t1 must be a whole number of periods h: t1 / h = {t1 / h!r}")
-    if isinstance(delay, bool) or not isinstance(delay, numbers.Integral) or delay < 0:
-        raise ValueError(f"delay must be a whole number of periods >= 0, got {delay!r}")
+    as_delay(delay)
     if hold not in _HOLDS:
         raise ValueError(f"hold must be 'euler' or 'zoh', got {hold!r}")
     if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) or substeps < 1:
@@ -571,31 +570,11 @@ def _sampled_checks(h, t1, delay, hold, substeps):
 def _limits(limit, N, n):
     if limit is None:
         return np.full((N, n), np.inf)
-    try:                                  # inf is allowed (no limit on that joint), so not as_array
-        arr = np.asarray(limit, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"joint_speed_limit must be numeric (rad/s per joint; inf for no limit), "
-                         f"got {type(limit).__name__}") from exc
-    if np.any(np.isnan(arr)) or np.any(arr <= 0):
-        raise ValueError("joint_speed_limit must be > 0 (rad/s per joint; inf for no limit), got "
-                         f"{arr.min() if arr.size else arr}")
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape == (n,):
-        return _broadcast(arr, N, (n,))
-    if arr.shape == (N, n):
-        return np.array(arr, dtype=float, order="C", copy=True)
-    raise ValueError(f"joint_speed_limit must be a scalar, ({n},) or (N, {n}) = ({N}, {n}), got {arr.shape}")
+    return as_speed_limits(limit, n, "joint_speed_limit", runs=N)
 
 
 def _noise(encoder_noise, seed, N):
-    sigma = as_array(encoder_noise, "encoder_noise", ndim_min=0)
-    if np.any(sigma < 0):
-        raise ValueError(f"encoder_noise must be >= 0 (rad, standard deviation), got {sigma}")
-    if sigma.ndim == 0:
-        sigma = np.full(N, float(sigma))
-    if sigma.shape != (N,):
-        raise ValueError(f"encoder_noise must be a scalar or one per run ({N},), got {sigma.shape}")
+    sigma = as_noise_sizes(encoder_noise, "encoder_noise", runs=N)
     if seed is None:
         if np.any(sigma > 0):
             raise ValueError("encoder_noise > 0 needs a seed (an int) so that the run can be repeated")
@@ -603,7 +582,7 @@ def _noise(encoder_noise, seed, N):
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ValueError(f"seed must be a non-negative int, got {seed!r}")
     seeds = np.random.SeedSequence(int(seed)).generate_state(N, dtype=np.uint64)
-    return np.array(sigma, dtype=float, order="C", copy=True), seeds
+    return sigma, seeds
 
 
 def simulate_sampled_batch(robot, controllers, q0, x_d, B, omega, *, h, t1, delay=0, joint_speed_limit=None,

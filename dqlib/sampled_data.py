@@ -50,7 +50,8 @@ from numbers import Integral
 import numpy as np
 from numba import njit
 
-from ._validation import as_array, as_disturbance_matrix, as_positive_scalar
+from ._validation import (as_array, as_delay, as_disturbance_matrix, as_noise_sizes, as_positive_scalar,
+                          as_speed_limits)
 
 __all__ = [
     "check_period", "check_delay", "check_joint_speed_limits", "check_noise_size",
@@ -88,6 +89,8 @@ def check_period(h, name="h"):
 def check_delay(d, name="delay"):
     """Return a delay in periods as an int, or raise ``ValueError`` unless it is a non-negative integer.
 
+    The same rule as every sampled loop of dqlib (:func:`dqlib._validation.as_delay`).
+
     Parameters
     ----------
     d : int
@@ -95,36 +98,27 @@ def check_delay(d, name="delay"):
     name : str
         Its name in the error message.
     """
-    if isinstance(d, bool) or not isinstance(d, (Integral, float, np.floating)):
-        raise ValueError(f"{name} must be a non-negative integer number of periods, got {d!r}")
-    if not np.isfinite(d) or d < 0 or int(d) != d:
-        raise ValueError(f"{name} must be a non-negative integer number of periods, got {d!r}")
-    return int(d)
+    return as_delay(d, name)
 
 
 def check_joint_speed_limits(limits, n=None, name="joint_speed_limit"):
     """Return per-joint speed limits (rad/s) as a float array, or raise ``ValueError``.
 
-    A scalar is broadcast to ``n`` joints; every limit must be finite and > 0.
+    A scalar is broadcast to ``n`` joints; every limit must be > 0, ``inf`` meaning none
+    (the rule of :func:`dqlib._validation.as_speed_limits`).
 
     Parameters
     ----------
     limits : float or array_like, shape (n,)
         Speed limits (rad/s).
     n : int, optional
-        Number of joints.
+        Number of joints (by default the length of ``limits``).
     name : str
         Its name in the error message.
     """
-    lim = as_array(limits, name, ndim_min=0)
-    if lim.ndim == 0 and n is not None:
-        lim = np.full(n, float(lim))
-    lim = np.atleast_1d(lim)
-    if lim.ndim != 1 or (n is not None and lim.shape != (n,)):
-        raise ValueError(f"{name} must be a scalar or have shape ({n},), got {lim.shape}")
-    if not np.all(lim > 0):
-        raise ValueError(f"{name} must be > 0 for every joint, got {lim.tolist()}")
-    return lim
+    if n is None:
+        n = int(np.size(limits)) if np.ndim(limits) == 1 else 1
+    return as_speed_limits(limits, n, name)
 
 
 def check_noise_size(size, name="encoder_noise"):
@@ -137,15 +131,7 @@ def check_noise_size(size, name="encoder_noise"):
     name : str
         Its name in the error message.
     """
-    if np.ndim(size) != 0:
-        raise ValueError(f"{name} must be a scalar, got shape {np.shape(size)}")
-    try:
-        value = float(size)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {size!r}") from exc
-    if not math.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be finite and >= 0, got {value}")
-    return value
+    return as_noise_sizes(size, name)
 
 
 def _gain(K, name="K"):

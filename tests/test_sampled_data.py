@@ -220,10 +220,25 @@ def test_bad_delay(setup, d):
         sd.discrete_delay_limit(d)
 
 
-@pytest.mark.parametrize("limits", [0.0, -1.0, [1, 2, 3, 4, 5, 0], [1, 2, np.inf, 4, 5, 6], [np.nan] * 6])
+@pytest.mark.parametrize("limits", [0.0, -1.0, [1, 2, 3, 4, 5, 0], [1, 2, -np.inf, 4, 5, 6], [np.nan] * 6, "fast",
+                                    None, [1, 2, 3]])
 def test_bad_joint_speed_limits(limits):
     with pytest.raises(ValueError, match="joint_speed_limit"):
         sd.check_joint_speed_limits(limits, 6)
+
+
+def test_joint_speed_limits_share_one_rule_with_the_compiled_loops(setup):
+    """inf is "no limit on that joint" in the error-model checks and in simulate_sampled_batch alike."""
+    from dqlib.closedloop import simulate_sampled_batch
+
+    lim = sd.check_joint_speed_limits([1, 2, np.inf, 4, 5, 6], 6)
+    assert np.isinf(lim[2]) and sd.check_joint_speed_limits(2.0, 6).tolist() == [2.0] * 6
+    assert sd.check_delay(2.0) == 2
+    K = dqlib.closed_form_gain(setup.Bw, setup.gamma, 2.37)
+    free = simulate_sampled_batch(setup.robot, K, setup.q_init, setup.x_d, setup.B, None, h=1e-3, t1=0.01)
+    unlimited = simulate_sampled_batch(setup.robot, K, setup.q_init, setup.x_d, setup.B, None, h=1e-3, t1=0.01,
+                                       joint_speed_limit=np.inf, delay=0.0)
+    assert np.array_equal(free.q, unlimited.q)
 
 
 @pytest.mark.parametrize("size", [-1e-3, np.nan, np.inf, [1.0]])
