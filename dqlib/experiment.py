@@ -55,7 +55,8 @@ from typing import Callable
 
 import numpy as np
 
-from . import algebra
+from . import algebra, output
+from ._validation import as_disturbance_matrix
 from .closedloop import simulate_robot_fast
 from .controllers import as_controller
 from .designs import are_gain, closed_form_gain, lmi_gain, sigma_hat
@@ -70,7 +71,7 @@ __all__ = [
     "SectionV", "section_v", "CosineDisturbance", "time_grid", "transient_time_grid",
     "corollary1_design", "corollary1_gain", "theorem1_design", "theorem2_design", "run", "corollary1_run",
     "baseline_run", "noise_to_error_ratio_of", "corollary1_ratio", "baseline_ratio", "alpha_for_ratio",
-    "matched_baseline_gain", "disturbance_map", "linearised_arm", "ratio_constant", "gamma_violation_alpha",
+    "matched_baseline_gain", "injection_matrix", "disturbance_map", "linearised_arm", "ratio_constant", "gamma_violation_alpha",
     "effort_measures", "scale_to_ratio", "theorem1_as_theorem2", "invariance_check", "trivial_lmi_certificate", "scaled_lmi_max_eig",
     "run_error_model", "run_robot_model",
 ]
@@ -338,8 +339,29 @@ def theorem1_design(*, base=None):
 
 @lru_cache(maxsize=None)
 def _theorem1_design(key):
+    # an LMI solve (and cvxpy's import) costs about 1 s per process; the pages of one build share it
+    # through dqlib.output.cached, keyed by the inputs, dqlib's design code and the solver's version
     s = _section_v(key)
-    return lmi_gain(s.Bw, s.gamma)
+    return output.cached("theorem1-design", (s.Bw.tobytes(), float(s.gamma), _design_code_version()),
+                         lambda: lmi_gain(s.Bw, s.gamma))
+
+
+@lru_cache(maxsize=None)
+def _design_code_version():
+    import hashlib
+    from importlib import metadata
+    from pathlib import Path
+
+    versions = []
+    for package in ("cvxpy", "clarabel", "scs", "ecos", "osqp", "numpy", "scipy"):
+        try:
+            versions.append((package, metadata.version(package)))
+        except metadata.PackageNotFoundError:
+            versions.append((package, None))
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.rglob("*.py")):     # any change to dqlib's code: solve again
+        digest.update(path.read_bytes())
+    return digest.hexdigest(), tuple(versions)
 
 
 def _named_M(M, Bw, gamma):
@@ -798,12 +820,49 @@ def scale_to_ratio(gain, target, *, model="robot", injection="J+B", base=None):
 
 # --- the linearised arm ----------------------------------------------------------------------------------
 
+def injection_matrix(robot, q, x_d, B, injection="J+B"):
+    """The joint velocity ``W`` (``theta'_w = W omega``) a disturbance injects at configuration ``q``.
+
+    ``J^+ B``, ``N^+ B_w``, ``J^+ (H-(x) xi / 2)``, ``J^+ (H+(x) xi / 2)`` or ``B`` for the five
+    injections (``vec(xi x) = H-(x) vec xi``, ``vec(x xi) = H+(x) vec xi``, ``x = fkm(q)``).
+
+    Parameters
+    ----------
+    robot : SerialManipulator
+    q : array_like, shape (n,)
+    x_d : array_like, shape (8,)
+        Desired pose (enters ``B_w = H-(x_d) C8 B`` for ``"N+Bw"``).
+    B : array_like
+        ``(8, m)`` (or ``(8,)``) for every injection but ``"joint"``, ``(n, m)`` for ``"joint"``; for the
+        twist injections its columns must be pure (entries 0 and 4 zero).
+    injection : str
+        One of :data:`INJECTIONS`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, m)
+    """
+    _check_injection(injection)
+    if injection == "joint":
+        return as_disturbance_matrix(B, rows=robot.dof)
+    x, J = robot.fkm_and_jacobian(np.asarray(q, dtype=float))
+    Jp = np.linalg.pinv(J)
+    B = as_disturbance_matrix(B)
+    if injection == "J+B":
+        return Jp @ B
+    if injection == "N+Bw":
+        return np.linalg.pinv(error_jacobian(x_d, J)) @ disturbance_gain(x_d, B)
+    if np.any(np.abs(B[[0, 4]]) > 0):
+        raise ValueError("for a twist injection the columns of B must be pure dual quaternions (entries 0, 4 zero)")
+    if injection == "twist-base":
+        return Jp @ (0.5 * algebra._haminus8(x) @ B)
+    return Jp @ (0.5 * algebra._hamiplus8(x) @ B)
+
+
 def disturbance_map(injection="J+B", *, base=None, B=None):
     """``D`` with ``theta'_w = D omega`` at ``theta_d`` (the arm at rest at the target).
 
-    ``J^+ B``, ``N^+ B_w``, ``J^+ (H-(x_d) xi / 2)``, ``J^+ (H+(x_d) xi / 2)`` or
-    ``B`` for the five injections (``vec(xi x) = H-(x) vec xi``,
-    ``vec(x xi) = H+(x) vec xi``).
+    :func:`injection_matrix` at the Section V target (``x_d = fkm(theta_d)``).
 
     Parameters
     ----------
@@ -820,22 +879,8 @@ def disturbance_map(injection="J+B", *, base=None, B=None):
     """
     _check_injection(injection)
     s = section_v(base)
-    Bm = _default_B(injection, s.robot) if B is None else np.asarray(B, dtype=float)
-    if Bm.ndim == 1:
-        Bm = Bm[:, None]
-    J = s.robot.pose_jacobian(np.array(s.q_desired))
-    Jp = np.linalg.pinv(J)
-    if injection == "J+B":
-        return Jp @ Bm
-    if injection == "N+Bw":
-        return np.linalg.pinv(error_jacobian(s.x_d, J)) @ disturbance_gain(s.x_d, Bm)
-    if injection == "twist-base":
-        return Jp @ (0.5 * algebra.haminus8(s.x_d) @ Bm)
-    if injection == "twist-tool":
-        return Jp @ (0.5 * algebra.hamiplus8(s.x_d) @ Bm)
-    if Bm.shape[0] != s.robot.dof:
-        raise ValueError(f"a joint injection needs B of shape ({s.robot.dof}, m), got {Bm.shape}")
-    return Bm
+    Bm = _default_B(injection, s.robot) if B is None else B
+    return injection_matrix(s.robot, s.q_desired, s.x_d, Bm, injection)
 
 
 def linearised_arm(design_or_controller, *, injection="J+B", base=None, B=None):

@@ -12,15 +12,18 @@ Numbers meant for a reader's eyes are printed with :func:`fmt`, whose text does 
 round-off (no ``-0``, no NumPy column widths).
 """
 
+import hashlib
 import io
 import math
 import os
+import pickle
 import signal
 import tempfile
 import threading
 from pathlib import Path
 
-__all__ = ["OUTPUT_DIR_ENV", "book_root", "output_dir", "committed_dir", "write_atomic", "save_figure", "save_csv", "fmt"]
+__all__ = ["OUTPUT_DIR_ENV", "book_root", "output_dir", "cache_dir", "cached", "committed_dir", "write_atomic",
+           "save_figure", "save_csv", "fmt"]
 
 #: Environment variable that chooses the output directory (set by the tests, and by ``make figures``).
 OUTPUT_DIR_ENV = "DQLIB_OUTPUT_DIR"
@@ -65,6 +68,57 @@ def output_dir():
         path = root / "_build" / "outputs" if root is not None else Path.cwd() / "dqlib-outputs"
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def cache_dir():
+    """Where :func:`cached` keeps results: ``<output_dir()>-cache``, beside the outputs (created if missing).
+
+    Beside, not inside: nothing in it is an output, and ``make figures`` copies only outputs. The strict
+    build's pages share ``_build/outputs-cache``; nbval gives every notebook its own output directory, hence
+    its own empty cache, so there every page computes everything itself.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    out = output_dir()
+    path = out.parent / f"{out.name}-cache"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def cached(kind, key, compute):
+    """``compute()``, computed once per ``key`` by all the processes that share :func:`cache_dir`.
+
+    The value is pickled to ``<cache_dir()>/<kind>-<sha256 of repr(key)>.pkl`` (written with
+    :func:`write_atomic`, so concurrent pages never read half a file); a missing or unreadable file is
+    recomputed. ``key`` must name everything the value depends on (inputs, code and solver versions): a
+    cached value is the same one ``compute()`` returned, bit for bit, so a page that reads it prints what it
+    would have printed computing it on the same machine.
+
+    Parameters
+    ----------
+    kind : str
+        A file-name prefix (letters, digits, ``-``, ``_``).
+    key : object
+        Anything with a deterministic ``repr`` (numbers, strings, tuples, bytes).
+    compute : callable
+        Returns the value (picklable).
+    """
+    if not kind or not all(c.isalnum() or c in "-_" for c in kind):
+        raise ValueError(f"kind must be a non-empty file-name prefix of letters, digits, '-' and '_', got {kind!r}")
+    digest = hashlib.sha256(repr((kind, key)).encode()).hexdigest()[:32]
+    path = cache_dir() / f"{kind}-{digest}.pkl"
+    try:
+        with open(path, "rb") as f:
+            return pickle.load(f)
+    except FileNotFoundError:
+        pass
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+        pass                                   # unreadable or from another dqlib: compute afresh
+    value = compute()
+    write_atomic(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+    return value
 
 
 def committed_dir():

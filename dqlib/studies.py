@@ -45,6 +45,7 @@ import numpy as np
 from . import algebra
 from ._validation import as_array, as_disturbance_matrix
 from .error import disturbance_gain, error_jacobian, invariant_error
+from .experiment import INJECTIONS, _check_injection, injection_matrix
 from .kinematics import SerialManipulator
 from .sampled_data import check_noise_size
 
@@ -58,7 +59,6 @@ __all__ = [
     "frame_study_linearised", "claim", "record",
 ]
 
-INJECTIONS = ("J+B", "N+Bw", "twist-base", "twist-tool", "joint")
 
 #: Joint-speed limits (rad/s) of the Comau Smart5 Six, a model related to (not the same as) the paper's
 #: SMART SiX, from the public MoveIt configuration :data:`JOINT_LIMITS_SOURCE`.
@@ -85,49 +85,6 @@ def twist(angular, linear):
 #: The twist with all six components equal to one (1 rad/s about each axis, 1 m/s along each): the
 #: geometric reading of "every component of B equal".
 TWIST_ONES = twist(np.ones(3), np.ones(3))
-
-
-def _check_injection(injection):
-    if injection not in INJECTIONS:
-        raise ValueError(f"injection must be one of {INJECTIONS}, got {injection!r}")
-    return injection
-
-
-def injection_matrix(robot, q, x_d, B, injection="J+B"):
-    """The joint velocity ``W`` (``theta'_w = W omega``) a disturbance injects at configuration ``q``.
-
-    Parameters
-    ----------
-    robot : SerialManipulator
-    q : array_like, shape (n,)
-    x_d : array_like, shape (8,)
-        Desired pose (enters ``B_w = H-(x_d) C8 B`` for ``"N+Bw"``).
-    B : array_like
-        ``(8, m)`` (or ``(8,)``) for every injection but ``"joint"``, ``(n, m)`` for ``"joint"``; for the
-        twist injections its columns must be pure (entries 0 and 4 zero).
-    injection : str
-        One of :data:`INJECTIONS`.
-
-    Returns
-    -------
-    numpy.ndarray, shape (n, m)
-    """
-    _check_injection(injection)
-    x, J = robot.fkm_and_jacobian(np.asarray(q, dtype=float))
-    Jp = np.linalg.pinv(J)
-    if injection == "joint":
-        return as_disturbance_matrix(B, rows=robot.dof)
-    B = as_disturbance_matrix(B)
-    if injection == "J+B":
-        return Jp @ B
-    if injection == "N+Bw":
-        N = error_jacobian(x_d, J)
-        return np.linalg.pinv(N) @ disturbance_gain(x_d, B)
-    if np.any(np.abs(B[[0, 4]]) > 0):
-        raise ValueError("for a twist injection the columns of B must be pure dual quaternions (entries 0, 4 zero)")
-    if injection == "twist-base":
-        return Jp @ (0.5 * algebra._haminus8(x) @ B)       # vec(xi x / 2) = H-(x) vec(xi) / 2
-    return Jp @ (0.5 * algebra._hamiplus8(x) @ B)          # vec(x xi / 2) = H+(x) vec(xi) / 2
 
 
 def disturbance_for(injection, setup=None, *, matched=True):

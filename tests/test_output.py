@@ -106,3 +106,43 @@ def test_save_csv_refuses_bad_columns(tmp_path, monkeypatch, columns, match):
     monkeypatch.setenv("DQLIB_OUTPUT_DIR", str(tmp_path))
     with pytest.raises(ValueError, match=match):
         output.save_csv("data_test", columns)
+
+
+def test_cached_computes_once_per_key_and_recovers_from_a_bad_file(tmp_path, monkeypatch):
+    monkeypatch.setenv(output.OUTPUT_DIR_ENV, str(tmp_path / "out"))
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return {"K": np.arange(4.0) / 3}
+
+    first = output.cached("demo", (b"\x00\x01", 0.002), compute)
+    again = output.cached("demo", (b"\x00\x01", 0.002), compute)
+    assert len(calls) == 1 and np.array_equal(first["K"], again["K"])
+    assert output.cache_dir() == tmp_path / "out-cache"          # beside the outputs, never among them
+    assert not any((tmp_path / "out").iterdir())
+    output.cached("demo", (b"\x00\x01", 0.003), compute)         # another key: computed
+    assert len(calls) == 2
+    for f in output.cache_dir().iterdir():
+        f.write_bytes(b"not a pickle")
+    assert np.array_equal(output.cached("demo", (b"\x00\x01", 0.002), compute)["K"], first["K"])
+    assert len(calls) == 3
+    with pytest.raises(ValueError, match="kind"):
+        output.cached("../escape", 1, compute)
+
+
+def test_theorem1_design_is_shared_between_processes_and_equal_to_a_fresh_solve(tmp_path):
+    """A second process reads the first one's LMI solution: the same gain, without importing cvxpy."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = ("import sys, numpy as np; from dqlib import experiment as ex; d = ex.theorem1_design(); "
+              "sys.stdout.write(repr(d.K.tobytes().hex()) + ' ' + str('cvxpy' in sys.modules))")
+    env = dict(os.environ, DQLIB_OUTPUT_DIR=str(tmp_path / "out"),
+               PYTHONPATH=str(Path(__file__).resolve().parent.parent))
+    runs = [subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
+            for _ in range(2)]
+    assert all(r.returncode == 0 for r in runs), runs[0].stderr[-2000:] + runs[1].stderr[-2000:]
+    (k1, imported1), (k2, imported2) = (r.stdout.split() for r in runs)
+    assert k1 == k2 and imported1 == "True" and imported2 == "False"

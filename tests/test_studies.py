@@ -14,12 +14,26 @@ def setup():
     return ex.section_v()
 
 
-@pytest.mark.parametrize("injection", st.INJECTIONS)
-def test_injection_matrix_agrees_with_experiment(setup, injection):
-    B = st.TWIST_ONES[:, None] if injection.startswith("twist") else (np.ones((6, 1)) if injection == "joint"
-                                                                     else setup.B)
-    W = st.injection_matrix(setup.robot, setup.q_desired, setup.x_d, B, injection)
-    np.testing.assert_allclose(W, ex.disturbance_map(injection), rtol=1e-12, atol=1e-12)
+def test_injection_matrix_away_from_the_target_realises_each_definition(setup):
+    """At a configuration other than theta_d: J W = B, N W = Pi B_w, the twists' pose velocities, W = B for joints."""
+    from dqlib.error import disturbance_gain, error_jacobian
+
+    q = np.asarray(setup.q_desired) + np.array([0.2, -0.1, 0.15, 0.3, -0.2, 0.1])
+    x, J = setup.robot.fkm_and_jacobian(q)
+    P = J @ np.linalg.pinv(J)                                     # projector onto the pose's tangent space
+    np.testing.assert_allclose(J @ st.injection_matrix(setup.robot, q, setup.x_d, setup.B, "J+B"), P @ setup.B,
+                               atol=1e-12)
+    N = error_jacobian(setup.x_d, J)
+    Pn = N @ np.linalg.pinv(N)
+    np.testing.assert_allclose(N @ st.injection_matrix(setup.robot, q, setup.x_d, setup.B, "N+Bw"),
+                               Pn @ disturbance_gain(setup.x_d, setup.B), atol=1e-12)
+    xi = st.TWIST_ONES
+    np.testing.assert_allclose(J @ st.injection_matrix(setup.robot, q, setup.x_d, xi, "twist-base")[:, 0],
+                               0.5 * algebra.mul(xi, x), atol=1e-12)
+    np.testing.assert_allclose(J @ st.injection_matrix(setup.robot, q, setup.x_d, xi, "twist-tool")[:, 0],
+                               0.5 * algebra.mul(x, xi), atol=1e-12)
+    np.testing.assert_array_equal(st.injection_matrix(setup.robot, q, setup.x_d, np.ones((6, 1)), "joint"),
+                                  np.ones((6, 1)))
 
 
 @pytest.mark.parametrize("injection", ["twist-base", "twist-tool"])
