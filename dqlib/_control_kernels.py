@@ -64,16 +64,23 @@ def solve_factored(A, L, b, out):
         bk = b[k]
         for i in range(n):
             out[i] += A[k, i] * bk
+    chol_solve(L, out)
+
+
+@njit(cache=True)
+def chol_solve(L, y):
+    """``y <- (L L^T)^-1 y`` in place (``L`` lower triangular, from :func:`factor_normal`)."""
+    n = L.shape[0]
     for i in range(n):
-        s = out[i]
+        s = y[i]
         for p in range(i):
-            s -= L[i, p] * out[p]
-        out[i] = s / L[i, i]
+            s -= L[i, p] * y[p]
+        y[i] = s / L[i, i]
     for i in range(n - 1, -1, -1):
-        s = out[i]
+        s = y[i]
         for p in range(i + 1, n):
-            s -= L[p, i] * out[p]
-        out[i] = s / L[i, i]
+            s -= L[p, i] * y[p]
+        y[i] = s / L[i, i]
 
 
 @njit(cache=True)

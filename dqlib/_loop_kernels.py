@@ -29,7 +29,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._control_kernels import MAX_NORMAL_COND, factor_normal, law_into, matmul_into, pinv_apply, solve_factored
+from ._control_kernels import (MAX_NORMAL_COND, chol_solve, factor_normal, law_into, matmul_into, pinv_apply,
+                               solve_factored)
 from ._kernels import _chain, _dq_mul
 
 # Rosenbrock tableaus in the transformed-variable form of Hairer's RODAS (gamma = 0.25, six stages,
@@ -274,22 +275,6 @@ def _hessian(x, J, line, col, tmp, H):
 
 
 @njit(cache=True)
-def _chol_solve(L, y):
-    """``y <- (L L^T)^-1 y`` in place."""
-    n = L.shape[0]
-    for i in range(n):
-        s = y[i]
-        for k in range(i):
-            s -= L[i, k] * y[k]
-        y[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = y[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * y[k]
-        y[i] = s / L[i, i]
-
-
-@njit(cache=True)
 def _dpinv_apply(M, L, H, Mleft, v, dv, g, out, r, s, y, hv):
     """``out[:, j] = d (M^+ v) / d q_j`` for ``M = Mleft J`` (``Mleft`` None-like: identity when 0-size).
 
@@ -333,7 +318,7 @@ def _dpinv_apply(M, L, H, Mleft, v, dv, g, out, r, s, y, hv):
             for i in range(8):
                 acc += M[i, c] * r[i] + H[i, c, j] * s[i]
             y[c] = acc
-        _chol_solve(L, y)
+        chol_solve(L, y)
         for c in range(n):
             out[c, j] = y[c]
 

@@ -459,6 +459,16 @@ def as_delay(d, name="delay"):
     return int(d)
 
 
+def _numbers(x, name, what):
+    # a float array of any shape, infinities kept (the callers decide what they admit)
+    if x is None or isinstance(x, (str, bytes, bool)):
+        raise ValueError(f"{name} must be {what}, got {x!r}")
+    try:
+        return np.array(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be {what}, got {type(x).__name__}") from exc
+
+
 def as_speed_limits(limits, n, name="joint_speed_limit", runs=None):
     """Return per-joint speed limits (rad/s) as a float array of shape (n,) or, with ``runs``, (runs, n).
 
@@ -476,13 +486,7 @@ def as_speed_limits(limits, n, name="joint_speed_limit", runs=None):
     runs : int, optional
         Number of runs of a batch.
     """
-    if limits is None or isinstance(limits, (str, bytes, bool)):
-        raise ValueError(f"{name} must be numeric (rad/s per joint; inf for no limit), got {type(limits).__name__}")
-    try:
-        lim = np.array(limits, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numeric (rad/s per joint; inf for no limit), got "
-                         f"{type(limits).__name__}") from exc
+    lim = _numbers(limits, name, "numeric (rad/s per joint; inf for no limit)")
     if np.any(np.isnan(lim)) or np.any(lim <= 0):
         raise ValueError(f"{name} must be > 0 for every joint (rad/s; inf for no limit), got {lim.tolist()}")
     if lim.ndim == 0:
@@ -510,12 +514,7 @@ def as_noise_sizes(size, name="encoder_noise", runs=None):
     runs : int, optional
         Number of runs of a batch.
     """
-    if size is None or isinstance(size, (str, bytes, bool)):
-        raise ValueError(f"{name} must be a number (a standard deviation), got {size!r}")
-    try:
-        sigma = np.array(size, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number (a standard deviation), got {size!r}") from exc
+    sigma = _numbers(size, name, "a number (a standard deviation)")
     if not np.all(np.isfinite(sigma)) or np.any(sigma < 0):
         raise ValueError(f"{name} must be finite and >= 0, got {sigma.tolist()}")
     if runs is None:

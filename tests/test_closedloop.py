@@ -182,18 +182,13 @@ def test_exact_and_finite_difference_jacobians_give_the_same_run(s, ctrl):
 
 def test_a_redundant_arm_falls_back_to_difference_quotients():
     """A 7-joint arm (J^T J singular everywhere): the exact Jacobian declines and the run still converges."""
-    import dqlib
+    from arms import seven_joint_case
 
-    pi = np.pi
-    dh = [[0.0] * 7, [0.31, 0, 0.4, 0, 0.39, 0, 0.078], [0.0] * 7, [pi / 2, -pi / 2, -pi / 2, pi / 2, pi / 2, -pi / 2, 0]]
-    arm = dqlib.SerialManipulator(dh, name="seven joints")
-    q_d = np.array([0.3, 0.6, -0.2, -1.2, 0.1, 0.8, 0.0])
-    x_d, B = arm.fkm(q_d), np.ones((8, 1))
-    gain = closed_form_gain(dqlib.disturbance_gain(x_d, B), 0.002, 2.37)
+    arm, q_d, x_d, B, controller = seven_joint_case()
     t = np.concatenate([[0.0], np.geomspace(1e-5, 0.2, 60)])
-    fast = simulate_robot_fast(arm, HInfController(gain), q_d + 0.2, x_d, B, section_v().omega, t)
-    ref = simulate_robot(arm, HInfController(gain), q_d + 0.2, x_d, B, section_v().omega, t, method="Radau",
-                         rtol=1e-11, atol=1e-13)
+    fast = simulate_robot_fast(arm, controller, q_d + 0.2, x_d, B, section_v().omega, t)
+    ref = simulate_robot(arm, controller, q_d + 0.2, x_d, B, section_v().omega, t, method="Radau", rtol=1e-11,
+                         atol=1e-13)
     assert fast.info["nfev"] > 7 * fast.info["njev"]          # difference quotients were used
     assert np.abs(fast.q - ref.q).max() <= 1e-7 * np.abs(ref.q).max()
 

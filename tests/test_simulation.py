@@ -102,14 +102,10 @@ def test_a_redundant_arm_is_not_taken_for_a_singular_one():
     # J of a 7-joint arm has rank 6 everywhere (the pose's tangent space is 6-dimensional): the start check
     # and the disturbance's J^+ B omega must accept it (the KUKA LWR4 of DQ Robotics has 7 joints).
     import dqlib
+    from arms import seven_joint_case
 
-    pi = np.pi
-    dh = [[0.0] * 7, [0.31, 0, 0.4, 0, 0.39, 0, 0.078], [0.0] * 7, [pi / 2, -pi / 2, -pi / 2, pi / 2, pi / 2, -pi / 2, 0]]
-    arm = dqlib.SerialManipulator(dh, name="seven joints")
-    q_d = np.array([0.3, 0.6, -0.2, -1.2, 0.1, 0.8, 0.0])
-    x_d, B = arm.fkm(q_d), np.ones((8, 1))
-    gain = closed_form_gain(dqlib.disturbance_gain(x_d, B), 0.002, 2.37)
+    arm, q_d, x_d, B, controller = seven_joint_case()
     t = np.concatenate([[0.0], np.geomspace(1e-5, 0.2, 60)])
-    run = dqlib.simulate_robot(arm, HInfController(gain), q_d + 0.2, x_d, B, dqlib.section_v().omega, t)
+    run = dqlib.simulate_robot(arm, controller, q_d + 0.2, x_d, B, dqlib.section_v().omega, t)
     assert np.all(np.isfinite(run.info["theta_dot_disturbance"]))
     assert np.linalg.norm(run.e[-1]) < 1e-2 * np.linalg.norm(run.e[0])
