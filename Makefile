@@ -35,7 +35,7 @@ export PYDEVD_DISABLE_FILE_VALIDATION := 1
 BOOK_REPOSITORY_URL ?=
 export BOOK_REPOSITORY_URL
 
-.PHONY: help env book figures test test-unit test-notebooks test-book test-outputs test-browser test-tree \
+.PHONY: help env book figures test test-unit test-notebooks test-book test-outputs test-other-blas test-browser test-tree \
 	notebooks notebook clean distclean pdf test-pdf
 
 help:
@@ -79,7 +79,7 @@ book: $(STAMP)
 # The tests. Every step runs even when an earlier one fails, then a summary is printed; the exit status is
 # non-zero when any step failed. The steps run as sub-makes with the environment stamp taken as up to date
 # (-o: `test` itself depends on it, and make does not pass -o down).
-TEST_STEPS := test-unit test-notebooks test-book test-outputs test-pdf test-browser test-tree
+TEST_STEPS := test-unit test-notebooks test-book test-outputs test-other-blas test-pdf test-browser test-tree
 
 test: $(STAMP)
 	@status=0; passed=0; failed=0; summary=""; \
@@ -120,6 +120,13 @@ test-book: $(STAMP)
 test-outputs: $(STAMP)
 	@echo; echo "==== outputs of the strict build ($(OUTPUTS)) against the committed figures/ ===="
 	@$(BIN)/python tools/compare_outputs.py $(OUTPUTS) figures
+
+# The strict build again with OpenBLAS's kernels for another CPU (OPENBLAS_CORETYPE=Prescott: SSE3, other blocking),
+# compared with the committed figures and ledger: BLAS round-off changes in the last digits wherever NumPy, SciPy or
+# the LMI solver use it, as on a reader's machine, and what is stored must not depend on it.
+test-other-blas: $(STAMP)
+	@echo; echo "==== the strict build with another CPU's BLAS kernels (OPENBLAS_CORETYPE=Prescott), against figures/ ===="
+	@OPENBLAS_CORETYPE=Prescott $(MAKE) --no-print-directory -o $(STAMP) test-book test-outputs
 
 # Tracked files as `make test` found them (TREE_BEFORE, set by `test`: your own uncommitted edits are not the
 # tests' doing) or, run alone, a clean tree; a fresh clone, as in CI, must stay clean.

@@ -19,6 +19,7 @@ STEPS = {
     "test-notebooks": ["--nbval", "--nbval-sanitize-with tests/nbval_sanitize.cfg", "book/"],
     "test-book": [*STRICT, "--execute force"],
     "test-outputs": ["tools/compare_outputs.py _build/outputs figures"],
+    "test-other-blas": ["OPENBLAS_CORETYPE=Prescott", *STRICT, "tools/compare_outputs.py _build/outputs figures"],
     "test-pdf": ["--custom-builder singlehtml", "tools/build_pdf.py", "tests/test_pdf.py",
                  "tests/test_equation_numbers.py"],
     "test-browser": ["tests/browser/check_book.py"],
@@ -43,7 +44,7 @@ def test_make_test_runs_every_step():
     text = (ROOT / "Makefile").read_text()
     line = next(l for l in text.splitlines() if l.startswith("TEST_STEPS :="))
     assert line.split(":=")[1].split() == ["test-unit", "test-notebooks", "test-book", "test-outputs",
-                                           "test-pdf", "test-browser", "test-tree"]
+                                           "test-other-blas", "test-pdf", "test-browser", "test-tree"]
 
 
 def test_sub_makes_never_rebuild_the_environment():
