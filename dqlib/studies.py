@@ -43,8 +43,8 @@ import numbers
 import numpy as np
 
 from . import algebra
-from ._validation import as_array, as_disturbance_matrix
-from .error import disturbance_gain, error_jacobian, invariant_error
+from ._validation import as_array
+from .error import disturbance_gain, error_jacobian
 from .experiment import INJECTIONS, _check_injection, injection_matrix
 from .kinematics import SerialManipulator
 from .sampled_data import check_noise_size
