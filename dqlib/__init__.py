@@ -15,6 +15,10 @@ only the standard library and NumPy and are imported with the package.
 
 import importlib as _importlib
 
+from . import _jit_cache
+
+_jit_cache.discard_if_stale()   # before any kernel is loaded from numba's cache
+
 from .algebra import (
     C8,
     C8_DIAG,
