@@ -98,8 +98,12 @@ OK, MAX_STEPS, STEP_TOO_SMALL, NOT_FINITE = 0, 1, 2, 3
 
 @njit(cache=True)
 def _workspace(n):
+    """``frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, M, L2`` of :func:`_rhs`: after a call they hold the
+    poses and Jacobians, the law's ``A = T J_c``, Cholesky factor ``L`` and right-hand side ``u``, and the
+    disturbance direction's matrix ``M``, factor ``L2`` and right-hand side ``v`` (reused by
+    :func:`_jacobian_at`)."""
     return (np.empty((n, 8)), np.empty((3, 8)), np.empty(8), np.empty((8, n)), np.empty(8), np.empty((8, n)),
-            np.empty((8, n)), np.empty((n, n)), np.empty(8), np.empty(8), np.empty((8, n)))
+            np.empty((8, n)), np.empty((n, n)), np.empty(8), np.empty(8), np.empty((8, n)), np.empty((n, n)))
 
 
 @njit(cache=True)
@@ -166,7 +170,7 @@ def _direction_from(mode, b, Tinv, x_t, J_t, Ai, L, v, out):
 @njit(cache=True)
 def _direction(p, w, out):
     """``dir(q)`` at the true arm's ``x_t, J_t`` (in ``w``); returns the SVD-fallback count."""
-    return _direction_from(p[12], p[13], p[11], w[2], w[3], w[10], w[7], w[9], out)
+    return _direction_from(p[12], p[13], p[11], w[2], w[3], w[10], w[11], w[9], out)
 
 
 @njit(cache=True)
@@ -176,7 +180,7 @@ def _rhs(t, q, p, w, f, dirv, cmd):
     The tuples are unpacked here once and the pieces called with arrays only (a call with the
     tuples costs ~0.3 us, as much as the chain).
     """
-    frames, tmp, x_t, J_t, x_c, J_c, A, L, v, v2, Ai = w
+    frames, tmp, x_t, J_t, x_c, J_c, A, L, v, v2, Ai, L2 = w
     _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
     ok = _finite(x_t)
     if p[6]:
@@ -185,7 +189,7 @@ def _rhs(t, q, p, w, f, dirv, cmd):
         _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
         ok = _finite(x_c) and ok
         used = law_into(x_c, J_c, p[7], p[8], p[9], A, L, v, cmd, MAX_NORMAL_COND)
-    used += _direction_from(p[12], p[13], p[11], x_t, J_t, Ai, L, v2, dirv)
+    used += _direction_from(p[12], p[13], p[11], x_t, J_t, Ai, L2, v2, dirv)
     c = math.cos(p[14] * t)
     for i in range(q.shape[0]):
         f[i] = cmd[i] + c * dirv[i]
@@ -324,71 +328,38 @@ def _dpinv_apply(M, L, H, Mleft, v, dv, g, out, r, s, y, hv):
 
 
 @njit(cache=True)
-def _jacobian_exact(t, q, p, Jm, e):
-    """``d f / d q`` in closed form (see :func:`_hessian`, :func:`_dpinv_apply`); False if not possible.
+def _jacobian_at(t, p, Jm, e, w, g_law, g_dir):
+    """``d f / d q`` in closed form (see :func:`_hessian`, :func:`_dpinv_apply`) at the state of the last
+    :func:`_rhs` call, whose poses, Jacobians, factors and right-hand sides (in ``w``) and solutions
+    (``g_law``: its ``cmd``; ``g_dir``: its ``dirv``) it reuses.  That call must not have fallen back
+    to the SVD (its factors would be missing).  ``e`` is the workspace tuple of :func:`_exact_workspace`.
 
-    ``e`` is the workspace tuple of :func:`_exact_workspace`.  Falls back (returns False)
-    when a normal matrix is (nearly) singular, e.g. a redundant arm, whose ``J^T J`` is singular
-    everywhere: the caller then uses forward differences.
+    Returns False when a normal matrix is (nearly) singular, e.g. a redundant arm, whose ``J^T J``
+    is singular everywhere: the caller then uses forward differences.
     """
-    frames, tmp, x_t, J_t, x_c, J_c, H_t, H_c, line, A, L, L2, M, v, u, g, dvec, dv, r, s, y, hv, col, tmp8, out = e
-    n = q.shape[0]
+    H_t, H_c, line, dv, r, s, y, hv, col, tmp8, out = e
+    frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, Ai, L2 = w
+    n = J_t.shape[1]
     empty = np.empty((0, 8))
-    _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
     _hessian(x_t, J_t, line, col, tmp8, H_t)
     if p[6]:
-        xc_, Jc_, Hc_ = x_t, J_t, H_t
+        Jc_, Hc_ = J_t, H_t
     else:
-        _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
         _hessian(x_c, J_c, line, col, tmp8, H_c)
-        xc_, Jc_, Hc_ = x_c, J_c, H_c
-    x_d, T, KT, Tinv, mode, bvec = p[7], p[8], p[9], p[11], p[12], p[13]
-    # the law g = (T J_c)^+ KT (x_d - x_c); du/dq_j = -KT J_c[:, j]
-    matmul_into(T, Jc_, A)
-    if not factor_normal(A, L, MAX_NORMAL_COND):
-        return False
-    for i in range(8):
-        acc = 0.0
-        for k in range(8):
-            acc += KT[i, k] * (x_d[k] - xc_[k])
-        u[i] = acc
-    solve_factored(A, L, u, g)
+        Jc_, Hc_ = J_c, H_c
+    T, KT, Tinv, mode, bvec = p[8], p[9], p[11], p[12], p[13]
+    # the law g = (T J_c)^+ u, u = KT (x_d - x_c): du/dq_j = -KT J_c[:, j]
     matmul_into(KT, Jc_, dv)
     for i in range(8):
         for j in range(n):
             dv[i, j] = -dv[i, j]
-    _dpinv_apply(A, L, Hc_, T, u, dv, g, Jm, r, s, y, hv)
+    _dpinv_apply(A, L, Hc_, T, u, dv, g_law, Jm, r, s, y, hv)
     if mode == 4:
         return True
     c0 = math.cos(p[14] * t)
     if c0 == 0.0:
         return True
-    # the disturbance direction M^+ v at the true arm
-    if mode == 1:
-        matmul_into(Tinv, J_t, M)
-        for i in range(8):
-            acc = 0.0
-            for k in range(8):
-                acc += Tinv[i, k] * bvec[k]
-            v[i] = acc
-    else:
-        for i in range(8):
-            for j in range(n):
-                M[i, j] = J_t[i, j]
-        if mode == 0:
-            for i in range(8):
-                v[i] = bvec[i]
-        elif mode == 2:
-            _dq_mul(bvec[:8], x_t, v)
-            for i in range(8):
-                v[i] *= 0.5
-        else:
-            _dq_mul(x_t, bvec[:8], v)
-            for i in range(8):
-                v[i] *= 0.5
-    if not factor_normal(M, L2, MAX_NORMAL_COND):
-        return False
-    solve_factored(M, L2, v, g)
+    # the disturbance direction M^+ v at the true arm (M = Tinv J_t for "N+Bw", else J_t)
     for j in range(n):
         if mode == 2 or mode == 3:
             for k in range(8):
@@ -402,7 +373,10 @@ def _jacobian_exact(t, q, p, Jm, e):
         else:
             for k in range(8):
                 dv[k, j] = 0.0
-    _dpinv_apply(M, L2, H_t, Tinv if mode == 1 else empty, v, dv, g, out, r, s, y, hv)
+    if mode == 1:
+        _dpinv_apply(Ai, L2, H_t, Tinv, v, dv, g_dir, out, r, s, y, hv)
+    else:
+        _dpinv_apply(J_t, L2, H_t, empty, v, dv, g_dir, out, r, s, y, hv)
     for i in range(n):
         for j in range(n):
             Jm[i, j] += c0 * out[i, j]
@@ -410,12 +384,21 @@ def _jacobian_exact(t, q, p, Jm, e):
 
 
 @njit(cache=True)
+def _jacobian_exact(t, q, p, Jm, e):
+    """:func:`_jacobian_at` at ``(t, q)`` (evaluating the right-hand side there first); False if not possible."""
+    n = q.shape[0]
+    w = _workspace(n)
+    f = np.empty(n)
+    dirv = np.empty(n)
+    cmd = np.empty(n)
+    ok, used = _rhs(t, q, p, w, f, dirv, cmd)
+    return ok and used == 0 and _jacobian_at(t, p, Jm, e, w, cmd, dirv)
+
+
+@njit(cache=True)
 def _exact_workspace(n):
-    return (np.empty((n, 8)), np.empty((3, 8)), np.empty(8), np.empty((8, n)), np.empty(8), np.empty((8, n)),
-            np.empty((8, n, n)), np.empty((8, n, n)), np.empty((n, 8)), np.empty((8, n)), np.empty((n, n)),
-            np.empty((n, n)), np.empty((8, n)), np.empty(8), np.empty(8), np.empty(n), np.empty(8),
-            np.empty((8, n)), np.empty(8), np.empty(8), np.empty(n), np.empty(8), np.empty(8), np.empty(8),
-            np.empty((n, n)))
+    return (np.empty((8, n, n)), np.empty((8, n, n)), np.empty((n, 8)), np.empty((8, n)), np.empty(8), np.empty(8),
+            np.empty(n), np.empty(8), np.empty(8), np.empty(8), np.empty((n, n)))
 
 
 @njit(cache=True)
@@ -493,6 +476,7 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
     status = OK
     ok, uu = _rhs(t, y, p, w, f0, dirv, cmd)
     used += uu
+    last_used = uu          # the Jacobian reuses this evaluation's factors unless it fell back to the SVD
     nfev += 1
     if not ok:
         return NOT_FINITE, steps, rejected, nfev, njev, used, t
@@ -510,7 +494,7 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
             last = True
         if need_jac:
             njev += 1
-            if not (jac_mode == 2 and _jacobian_exact(t, y, p, Jm, ew)):
+            if not (jac_mode == 2 and last_used == 0 and _jacobian_at(t, p, Jm, ew, w, cmd, dirv)):
                 used += _jacobian(t, y, f0, p, w, Jm, 1 if jac_mode == 1 else 0)
                 nfev += 0 if jac_mode == 1 else n
             s = -freq * math.sin(freq * t)
@@ -587,6 +571,7 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
             steps += 1
             ok, uu = _rhs(t, y, p, w, f0, dirv, cmd)
             used += uu
+            last_used = uu
             nfev += 1
             if not ok:
                 status = NOT_FINITE
@@ -625,37 +610,36 @@ outputs_parallel = njit(cache=True, parallel=True)(_outputs_chunked_impl)
 @njit(cache=True)
 def _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1):
     n = Q.shape[1]
-    w = _workspace(n)
+    frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, M, L2 = _workspace(n)
     cmd = np.empty(n)
     dirv = np.empty(n)
     used = 0
-    Tinv = p[11]
-    x_d = p[7]
-    frames, tmp, x_t, J_t, x_c, J_c = w[0], w[1], w[2], w[3], w[4], w[5]
+    x_d, T, KT, Tinv, mode, bvec, freq = p[7], p[8], p[9], p[11], p[12], p[13], p[14]
     # the pose alone unless a velocity is asked for (the Jacobians cost about three times the pose)
     true_jacobian = store_dw or (store_td and p[6])
     for k in range(k0, k1):
-        q = np.ascontiguousarray(Q[k])
+        q = Q[k]
         _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, true_jacobian)
-        if store_td and not p[6]:
-            _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
-        elif store_td:
-            x_c[:] = x_t
-            J_c[:, :] = J_t
         if store_x:
-            X[k] = w[2]
+            for i in range(8):
+                X[k, i] = x_t[i]
         if store_e:
             for i in range(8):
                 s = 0.0
                 for j in range(8):
-                    s += Tinv[i, j] * (x_d[j] - w[2][j])
+                    s += Tinv[i, j] * (x_d[j] - x_t[j])
                 E[k, i] = s
         if store_td:
-            used += _command(p, w, cmd)
-            TD[k] = cmd
+            if p[6]:
+                used += law_into(x_t, J_t, x_d, T, KT, A, L, u, cmd, MAX_NORMAL_COND)
+            else:
+                _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+                used += law_into(x_c, J_c, x_d, T, KT, A, L, u, cmd, MAX_NORMAL_COND)
+            for i in range(n):
+                TD[k, i] = cmd[i]
         if store_dw:
-            used += _direction(p, w, dirv)
-            c = math.cos(p[14] * t_eval[k])
+            used += _direction_from(mode, bvec, Tinv, x_t, J_t, M, L2, v, dirv)
+            c = math.cos(freq * t_eval[k])
             for i in range(n):
                 DW[k, i] = c * dirv[i]
     return used
