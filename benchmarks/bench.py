@@ -334,7 +334,8 @@ def closed_loop(repeat, runs=1000, threads=2):
     today's ``simulate_robot`` (LSODA, Python RHS), ``simulate_robot_fast`` (compiled Rodas4P2 with the
     closed-form Jacobian; its outputs on ``threads`` threads, then on 1, then with the difference-quotient
     Jacobian of the first version, then the integration alone), ``simulate_robot_batch`` per run (``runs`` random initial angles, 10 ms output grid, ``threads``
-    threads), the sampled loop (h = 1 ms, Euler), each the median of ``repeat`` runs (batch: of 3),
+    threads), the sampled loop (h = 1 ms, Euler), each the median of ``repeat`` interleaved rounds
+    (:func:`interleaved_medians`; the batch: of 3 runs),
     and the agreement of the paths with Radau at rtol 1e-12 in the same run.
     """
     import numba
@@ -360,15 +361,15 @@ def closed_loop(repeat, runs=1000, threads=2):
         return statistics.median(out)
 
     fast = lambda **kw: simulate_robot_fast(*args, **kw)
-    rows = {"simulate_robot (LSODA, today)": med(lambda: simulate_robot(*args), max(3, repeat // 3)),
-            "simulate_robot_fast (Rodas4P2, numba; outputs on 2 threads)": med(lambda: fast(threads=threads), repeat),
-            "simulate_robot_fast, 1 thread": med(lambda: fast(threads=1), repeat),
-            "simulate_robot_fast, 1 thread, difference-quotient Jacobian": med(
-                lambda: fast(threads=1, jacobian="fd"), repeat),
-            "of which the integration alone (no outputs, 1 thread)": med(
-                lambda: simulate_robot_batch(*args, threads=1, store=()), repeat),
-            "simulate_sampled (h = 1 ms, Euler)": med(
-                lambda: simulate_sampled(s.robot, c, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=10.0), repeat)}
+    rows = interleaved_medians(
+        {"simulate_robot (LSODA, today)": lambda: simulate_robot(*args),
+         "simulate_robot_fast (Rodas4P2, numba; outputs on 2 threads)": lambda: fast(threads=threads),
+         "simulate_robot_fast, 1 thread": lambda: fast(threads=1),
+         "simulate_robot_fast, 1 thread, difference-quotient Jacobian": lambda: fast(threads=1, jacobian="fd"),
+         "of which the integration alone (no outputs, 1 thread)":
+             lambda: simulate_robot_batch(*args, threads=1, store=()),
+         "simulate_sampled (h = 1 ms, Euler)":
+             lambda: simulate_sampled(s.robot, c, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=10.0)}, repeat)
     rng = np.random.default_rng(SEED)
     q0 = s.q_desired + rng.uniform(-0.3, 0.3, (runs, 6))
     tb = time_grid(10.0, 1e-2)
@@ -388,11 +389,92 @@ def closed_loop(repeat, runs=1000, threads=2):
                  "simulate_robot_fast, difference-quotient Jacobian vs Radau 1e-12: max |dq| / max |q|":
                      float(np.abs(fd.q - ref.q).max()) / scale}
     old_t = rows["simulate_robot (LSODA, today)"]
+    # what accuracy costs in a single run: looser tolerances, fewer steps (outputs included, as the second row)
+    trade = []
+    for rtol in (1e-8, 3e-8, 1e-7):
+        run = simulate_robot_fast(*args, rtol=rtol, atol=rtol / 100)
+        trade.append({"rtol": rtol, "atol": rtol / 100, "steps": int(run.info["steps"]),
+                      "ms": 1e3 * med(lambda: simulate_robot_fast(*args, rtol=rtol, atol=rtol / 100, threads=threads),
+                                      repeat),
+                      "max |dq| / max |q| vs Radau 1e-12": float(np.abs(run.q - ref.q).max()) / scale})
     return {"times_s": rows, "speedups_vs_simulate_robot": {k: old_t / v for k, v in rows.items()},
+            "per_evaluation_us": kernel_costs(s, c, repeat), "tolerance_trade": trade, "reference_error": agreement["simulate_robot vs Radau 1e-12: max |dq| / max |q|"],
             "batch_total_s": total, "batch_runs": runs, "threads": threads, "agreement": agreement,
             "fast_steps": int(fast.info["steps"]), "fast_nfev": int(fast.info["nfev"]),
             "fast_nfev_difference_quotient_jacobian": int(fd.info["nfev"]),
             "load_average_1min": round(os.getloadavg()[0], 2)}
+
+
+def interleaved_medians(fns, repeat):
+    """Median seconds per call of each of ``fns`` (a dict), timed in ``repeat`` rounds of one call each.
+
+    Every round calls all of them in turn, so a slow phase of a shared machine (the reference path
+    took anywhere from 0.12 to 0.19 s between runs of the script) slows every row alike, and the
+    speed-ups computed from the medians compare runs made side by side.
+    """
+    for fn in fns.values():
+        fn()                                       # warm up (numba dispatch, caches)
+    times = {name: [] for name in fns}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(t) for name, t in times.items()}
+
+
+def kernel_costs(s, c, repeat, calls=20000):
+    """Cost in us of one right-hand side, one closed-form Jacobian and one output point of the compiled loop.
+
+    Each is timed in a compiled loop of ``calls`` evaluations at configurations 1e-9 rad apart (median of
+    ``repeat``), at the Section V start, so that the single run's time can be read as steps x stages.
+    """
+    from numba import njit
+
+    from dqlib import _loop_kernels as lk, closedloop as cl
+    from dqlib.experiment import time_grid
+
+    P, _, _ = cl._single_prepare(s.robot, c, s.q_init, s.x_d, s.B, s.omega, time_grid(1.0, 0.1), "J+B", None)
+    p = cl._params(P, 0)
+    n = s.robot.dof
+
+    @njit
+    def rhs_loop(q, p, N):
+        w = lk._workspace(n)
+        f, d, u = np.empty(n), np.empty(n), np.empty(n)
+        for i in range(N):
+            q[0] += 1e-9
+            lk._rhs(0.1, q, p, w, f, d, u)
+        return f[0]
+
+    @njit
+    def jacobian_loop(q, p, N):
+        w, e = lk._workspace(n), lk._exact_workspace(n)
+        f, d, u, Jm = np.empty(n), np.empty(n), np.empty(n), np.empty((n, n))
+        lk._rhs(0.1, q, p, w, f, d, u)
+        for i in range(N):
+            lk._jacobian_at(0.1, p, Jm, e, w, u, d)
+        return Jm[0, 0]
+
+    Q = np.ascontiguousarray(s.q_init + 1e-9 * np.arange(calls)[:, None] * np.ones(n))
+    t = np.linspace(0.0, 1.0, calls)
+    X, E, TD, DW = np.empty((calls, 8)), np.empty((calls, 8)), np.empty((calls, n)), np.empty((calls, n))
+    cases = {"right-hand side (chain, law, disturbance direction)":
+             lambda: rhs_loop(np.array(s.q_init, dtype=float), p, calls),
+             "closed-form Jacobian (re-using the right-hand side's factors)":
+             lambda: jacobian_loop(np.array(s.q_init, dtype=float), p, calls),
+             "output point (pose, error, law, disturbance velocity)":
+             lambda: lk.outputs(Q, t, p, X, E, TD, DW, True, True, True, True)}
+    out = {}
+    for name, fn in cases.items():
+        fn()
+        times = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - start)
+        out[name] = 1e6 * statistics.median(times) / calls
+    return out
 
 
 def main(argv=None):
