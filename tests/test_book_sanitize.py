@@ -268,7 +268,10 @@ def test_stored_outputs_print_no_negative_zero_nan_or_stderr():
     ("[ 0.  1. -0.]", True), ("x = -0.000", True), ("-0.0e+00", True),
     ("-0.5", False), ("-0.05", False), ("ratio nan", True), ("NaN", True), ("-nan", True),
     ("nano", False), ("financial", False), ("[0. 1.]", False),
+    ("residual 3.7e-16", True), ("| 6e-17 |", True), ("-2.5e-15", True), ("1.7e-300", True),
+    ("< 1e-14", False), ("tolerance 1.0e-15", False), ("(2.2e-13)", False), ("1.2e-09", False), ("x2e-16", False),
 ])
 def test_the_output_check_patterns(text, bad):
-    hit = bool(check_outputs.NEGATIVE_ZERO.search(text) or check_outputs.NAN.search(text))
+    hit = bool(check_outputs.NEGATIVE_ZERO.search(text) or check_outputs.NAN.search(text)
+               or check_outputs.ROUND_OFF.search(text))
     assert hit == bad

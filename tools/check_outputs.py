@@ -9,7 +9,10 @@ copies the book build leaves in _build/jupyter_execute/) and fails, naming noteb
 * a printed NaN (``nan``, ``NaN``, ``-nan``): a number the computation lost;
 * a printed negative zero (``-0.``, ``-0.0``, ``-0.000``): its sign is round-off, and NumPy widens every column
   of an array when one entry has it (print with dqlib.output.fmt, or clean the array, instead). Stored outputs
-  only: in a fresh run on another CPU a ``-0.`` is exactly the round-off nbval's comparison tolerates.
+  only: in a fresh run on another CPU a ``-0.`` is exactly the round-off nbval's comparison tolerates;
+* a printed round-off residual (a number below 1e-13 that is not a power of ten, e.g. ``3.7e-16``): its digits
+  differ between CPUs, so print the bound the cell asserts instead (``< 1e-14``). Pages that only read a file
+  written elsewhere (:data:`READS_STORED_RESULTS`) are exempt: re-running them prints the same digits.
 
 Exit status 1 when anything is found. Used by ``make test`` on the stored notebooks (tests/test_book_sanitize.py)
 and after the strict build on what the build produced.
@@ -26,6 +29,10 @@ ROOT = Path(__file__).resolve().parent.parent
 #: The before-stop hook's pattern for a printed negative zero.
 NEGATIVE_ZERO = re.compile(r"(?<![\w.])-0\.(?:0*)(?![0-9]*[1-9])")
 NAN = re.compile(r"(?<![\w.])[-+]?nan(?!\w)", re.IGNORECASE)
+#: A round-off-sized number: exponent -14 or below, mantissa not 1 (``1e-14`` is a bound someone chose).
+ROUND_OFF = re.compile(r"(?<![\w.])[-+]?(?!1(?:\.0*)?e)\d(?:\.\d+)?e-(?:1[4-9]|[2-9]\d|\d{3})(?!\d)")
+#: Notebooks that print numbers read from a stored file (the benchmark's), not computed when they run.
+READS_STORED_RESULTS = ("11_performance.ipynb",)
 
 
 def output_texts(output):
@@ -37,10 +44,15 @@ def output_texts(output):
             yield mime, "".join(value) if isinstance(value, list) else str(value)
 
 
-def output_problems(outputs, fresh=False):
-    """Findings for one cell's outputs (dicts as in a notebook file); ``fresh``: not the negative-zero rule."""
+def output_problems(outputs, fresh=False, round_off=True):
+    """Findings for one cell's outputs (dicts as in a notebook file).
+
+    ``fresh``: not the negative-zero rule; ``round_off``: apply the round-off-residual rule.
+    """
     found = []
-    rules = ((NAN, "a NaN"), (NEGATIVE_ZERO, "a negative zero"))[:1 if fresh else 2]
+    rules = ((NAN, "a NaN"), (ROUND_OFF, "a round-off residual"), (NEGATIVE_ZERO, "a negative zero"))
+    rules = tuple(r for r in rules if (round_off or r[0] is not ROUND_OFF)
+                  and not (fresh and r[0] is NEGATIVE_ZERO))
     for output in outputs:
         if output.get("output_type") == "stream" and output.get("name") == "stderr":
             found.append(f"writes to stderr: {''.join(output.get('text', ''))[:200]!r}")
@@ -59,8 +71,9 @@ def problems(path, fresh=False):
     """Findings for one notebook file, each prefixed with its code cell's number."""
     notebook = json.loads(Path(path).read_text(encoding="utf8"))
     cells = [c for c in notebook.get("cells", []) if c.get("cell_type") == "code"]
+    round_off = Path(path).name not in READS_STORED_RESULTS
     return [f"cell {number}: {finding}" for number, cell in enumerate(cells)
-            for finding in output_problems(cell.get("outputs", []), fresh)]
+            for finding in output_problems(cell.get("outputs", []), fresh, round_off)]
 
 
 def notebooks(args):
