@@ -352,7 +352,7 @@ _STATUS = {_lk.MAX_STEPS: "the step limit max_steps was reached",
 def _integrator_error(runs, stats, rtol, atol, method):
     r = runs[0]
     return ValueError(
-        f"the {method} integrator failed in run(s) {list(runs[:10])}{' ...' if len(runs) > 10 else ''}: "
+        f"the {method} integrator failed in run(s) {[int(i) for i in runs[:10]]}{' ...' if len(runs) > 10 else ''}: "
         f"{_STATUS.get(int(stats[r, 0]), 'unknown status')} at t = {stats[r, 6]:.6g}; try looser tolerances "
         f"(rtol={rtol:g}, atol={atol:g}), a larger max_steps, or check for a singular configuration on the way")
 
@@ -509,7 +509,7 @@ def simulate_robot_batch(robot, controllers, q0, x_d, B, omega, t_eval, *, base=
         kept); memory is ``N T (16 + 2 n) 8`` bytes with all of them.
     on_failure : {"raise", "nan"}
         A failed run raises ``ValueError`` naming it, or is left as NaN and flagged in
-        ``info["failed"]``.
+        ``info["failed"]`` (``info["t_reached"]`` holds the time each run got to).
 
     Returns
     -------
@@ -541,7 +541,8 @@ def simulate_robot_batch(robot, controllers, q0, x_d, B, omega, t_eval, *, base=
             a[failed] = np.nan
     info = {"method": f"{method} (numba)", "jacobian": jacobian, "rtol": rtol, "atol": atol, "threads": th.count,
             "steps": stats[:, 1].astype(int), "rejected": stats[:, 2].astype(int), "nfev": stats[:, 3].astype(int),
-            "svd_fallbacks": stats[:, 5].astype(int), "failed": failed, "wall_time": wall, "injection": injection,
+            "svd_fallbacks": stats[:, 5].astype(int), "failed": failed, "t_reached": stats[:, 6].copy(),
+            "wall_time": wall, "injection": injection,
             "theta_dot_disturbance": DW if flags[3] else None}
     keep = (lambda a, f: a if f else None)
     return BatchTrajectory(t=t, q=Q, x=keep(X, flags[0]), e=keep(E, flags[1]), theta_dot=keep(TD, flags[2]),

@@ -348,3 +348,20 @@ def test_reference_path_errors_name_the_culprit(s, ctrl):
     for bad in (lambda ti: None, lambda ti: np.array([np.nan]), lambda ti: np.ones(3)):
         with pytest.raises(ValueError, match="omega"):
             simulate_robot(s.robot, ctrl, s.q_init, s.x_d, s.B, bad, t)
+
+
+def test_a_run_driven_into_a_singular_configuration_is_flagged_not_hidden(s, ctrl):
+    """From this start the law drives the arm into a singular configuration within a millisecond: the joint
+    speed grows without bound, the step size collapses, and scipy's Radau gives up there too (an independent
+    check that the blow-up is the loop's, not the compiled integrator's)."""
+    blows_up = np.random.default_rng(20132).uniform(-np.pi, np.pi, size=(5, 6))[4]
+    t = np.concatenate([[0.0], np.geomspace(1e-6, 0.1, 20)])
+    r = simulate_robot_batch(s.robot, ctrl, np.stack([blows_up, s.q_init]), s.x_d, s.B, None, t, store=("e",),
+                             on_failure="nan")
+    assert r.info["failed"].tolist() == [0]
+    assert np.isnan(r.q[0, -1]).all() and np.isnan(r.e[0, -1]).all() and np.isfinite(r.q[1]).all()
+    assert r.info["t_reached"][0] < 1e-3 and r.info["t_reached"][1] == t[-1]
+    with pytest.raises(ValueError, match=r"failed in run\(s\) \[0\].*step size fell below"):
+        simulate_robot_batch(s.robot, ctrl, np.stack([blows_up, s.q_init]), s.x_d, s.B, None, t, store=())
+    with pytest.raises(ValueError, match="Radau failed"):
+        simulate_robot(s.robot, ctrl, blows_up, s.x_d, s.B, CosineDisturbance(0.0, 5.0), t[:12], method="Radau")
