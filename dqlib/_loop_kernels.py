@@ -18,7 +18,8 @@ chain is :func:`dqlib._kernels._chain`.
 The integrator is Rodas4 (Hairer & Wanner, *Solving ODEs II*, Sect. IV.7: a stiffly
 accurate, L-stable Rosenbrock method of order 4 with an embedded order-3 estimate and
 its order-3 dense output), with the Jacobian of the full right-hand side in closed form
-(``jac=2``, :func:`_jacobian_exact`), by forward differences (``jac=0``; Rosenbrock methods
+(``jac=2``, :func:`_jacobian_at`, which re-uses the chain, the factorisations and the solutions of the
+right-hand side just evaluated at the step's start), by forward differences (``jac=0``; Rosenbrock methods
 need the exact Jacobian for their order) or the stiff part ``-(T J_c)^+ K T J_t`` only (``jac=1``).  Step control as in
 Hairer's RODAS: ``err = rms(k6 / (atol + rtol max(|q0|, |q1|)))``,
 ``h_new = h min(6, max(0.2, 0.9 err^(-1/4)))``.
@@ -178,7 +179,9 @@ def _rhs(t, q, p, w, f, dirv, cmd):
     """``f = cmd(q) + cos(freq t) dir(q)``; ``dirv``, ``cmd`` receive the parts.  Returns (finite, fallbacks).
 
     The tuples are unpacked here once and the pieces called with arrays only (a call with the
-    tuples costs ~0.3 us, as much as the chain).
+    tuples costs ~0.3 us, as much as the chain).  The law and the disturbance direction factor
+    their normal matrices into separate buffers (``L``, ``L2`` of :func:`_workspace`), so that
+    :func:`_jacobian_at` can re-use both.
     """
     frames, tmp, x_t, J_t, x_c, J_c, A, L, v, v2, Ai, L2 = w
     _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
