@@ -352,13 +352,7 @@ def closed_loop(repeat, runs=1000, threads=2):
     threads = min(threads, numba.config.NUMBA_NUM_THREADS)
 
     def med(fn, k):
-        fn()
-        out = []
-        for _ in range(k):
-            start = time.perf_counter()
-            fn()
-            out.append(time.perf_counter() - start)
-        return statistics.median(out)
+        return interleaved_medians({"one": fn}, k)["one"]
 
     fast = lambda **kw: simulate_robot_fast(*args, **kw)
     rows = interleaved_medians(
@@ -465,16 +459,7 @@ def kernel_costs(s, c, repeat, calls=20000):
              lambda: jacobian_loop(np.array(s.q_init, dtype=float), p, calls),
              "output point (pose, error, law, disturbance velocity)":
              lambda: lk.outputs(Q, t, p, X, E, TD, DW, True, True, True, True)}
-    out = {}
-    for name, fn in cases.items():
-        fn()
-        times = []
-        for _ in range(repeat):
-            start = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - start)
-        out[name] = 1e6 * statistics.median(times) / calls
-    return out
+    return {name: 1e6 * seconds / calls for name, seconds in interleaved_medians(cases, repeat).items()}
 
 
 def main(argv=None):
