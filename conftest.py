@@ -110,8 +110,10 @@ def pytest_runtest_setup(item):
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_call(item):
     result = yield
-    if _notebook_of(item) is not None:
-        found = check_outputs.output_problems(getattr(item, "test_outputs", None) or [], fresh=True)
+    nb = _notebook_of(item)
+    if nb is not None:
+        found = check_outputs.output_problems(getattr(item, "test_outputs", None) or [], fresh=True,
+                                              round_off=check_outputs.checks_round_off(nb.fspath))
         if found:
             raise AssertionError(f"{item.nodeid}: " + "; ".join(found))
     return result

@@ -71,9 +71,13 @@ def problems(path, fresh=False):
     """Findings for one notebook file, each prefixed with its code cell's number."""
     notebook = json.loads(Path(path).read_text(encoding="utf8"))
     cells = [c for c in notebook.get("cells", []) if c.get("cell_type") == "code"]
-    round_off = Path(path).name not in READS_STORED_RESULTS
     return [f"cell {number}: {finding}" for number, cell in enumerate(cells)
-            for finding in output_problems(cell.get("outputs", []), fresh, round_off)]
+            for finding in output_problems(cell.get("outputs", []), fresh, checks_round_off(path))]
+
+
+def checks_round_off(path):
+    """Whether the round-off-residual rule applies to the notebook at ``path`` (see :data:`READS_STORED_RESULTS`)."""
+    return Path(str(path)).name not in READS_STORED_RESULTS
 
 
 def notebooks(args):
