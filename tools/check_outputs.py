@@ -50,9 +50,11 @@ def output_problems(outputs, fresh=False, round_off=True):
     ``fresh``: not the negative-zero rule; ``round_off``: apply the round-off-residual rule.
     """
     found = []
-    rules = ((NAN, "a NaN"), (ROUND_OFF, "a round-off residual"), (NEGATIVE_ZERO, "a negative zero"))
-    rules = tuple(r for r in rules if (round_off or r[0] is not ROUND_OFF)
-                  and not (fresh and r[0] is NEGATIVE_ZERO))
+    rules = [(NAN, "a NaN")]
+    if round_off:
+        rules.append((ROUND_OFF, "a round-off residual"))
+    if not fresh:
+        rules.append((NEGATIVE_ZERO, "a negative zero"))
     for output in outputs:
         if output.get("output_type") == "stream" and output.get("name") == "stderr":
             found.append(f"writes to stderr: {''.join(output.get('text', ''))[:200]!r}")
