@@ -14,12 +14,21 @@ The products are written as dot products summed in a register (accumulating into
 the output array made every update a store and a load: 0.38 against 0.26 us for
 the 8 x 6 pseudo-inverse), and the small kernels are inlined into their callers
 (``inline="always"``), which saves a call with a dozen array arguments each time.
+
+Each kernel has a body taking its sizes as arguments (``_factor_normal(A, L, max_cond, m, n)``)
+and a front that calls it with the literal sizes ``m = 8, n = 6`` when ``A`` has them (every
+dual-quaternion Jacobian has 8 rows and the book's arms have 6 joints), else with the array's
+own.  With literal sizes LLVM unrolls the loops and keeps the sums in registers: the law plus one
+pseudo-inverse went from 0.99 to 0.51 us.  The floating-point operations and their order are
+the same in every specialisation, so the results are the same bits.
 """
 
 import math
 
 import numpy as np
 from numba import njit
+
+from ._kernels import NO_NRT
 
 #: Largest ``(d_max / d_min)^2`` of the Cholesky pivots of ``A^T A`` for which the
 #: normal equations are used (condition number of ``A^T A``); beyond it the SVD.
@@ -30,6 +39,13 @@ MAX_NORMAL_COND = 1e8
 def factor_normal(A, L, max_cond):
     """Cholesky factor ``L`` of ``A^T A`` (lower triangle, in place); False when (nearly) singular."""
     m, n = A.shape
+    if m == 8 and n == 6:
+        return _factor_normal(A, L, max_cond, 8, 6)
+    return _factor_normal(A, L, max_cond, m, n)
+
+
+@njit(cache=True, inline="always")
+def _factor_normal(A, L, max_cond, m, n):
     for i in range(n):                      # (A^T A)_ij as dot products, summed in a register
         for j in range(i + 1):
             s = 0.0
@@ -61,18 +77,33 @@ def factor_normal(A, L, max_cond):
 def solve_factored(A, L, b, out):
     """``out = (A^T A)^-1 A^T b`` with ``L`` from :func:`factor_normal`."""
     m, n = A.shape
+    if m == 8 and n == 6:
+        _solve_factored(A, L, b, out, 8, 6)
+    else:
+        _solve_factored(A, L, b, out, m, n)
+
+
+@njit(cache=True, inline="always")
+def _solve_factored(A, L, b, out, m, n):
     for i in range(n):
         s = 0.0
         for k in range(m):
             s += A[k, i] * b[k]
         out[i] = s
-    chol_solve(L, out)
+    _chol_solve(L, out, n)
 
 
 @njit(cache=True, inline="always")
 def chol_solve(L, y):
     """``y <- (L L^T)^-1 y`` in place (``L`` lower triangular, from :func:`factor_normal`)."""
-    n = L.shape[0]
+    if L.shape[0] == 6:
+        _chol_solve(L, y, 6)
+    else:
+        _chol_solve(L, y, L.shape[0])
+
+
+@njit(cache=True, inline="always")
+def _chol_solve(L, y, n):
     for i in range(n):
         s = y[i]
         for p in range(i):
@@ -85,7 +116,9 @@ def chol_solve(L, y):
         y[i] = s / L[i, i]
 
 
-@njit(cache=True)
+# Compiled eagerly, with reference counting (it allocates): the kernels without it (law_into and the
+# closed loops, ``NO_NRT``) can call a compiled function, but numba cannot compile one for them.
+@njit("void(float64[:, ::1], float64[::1], float64[::1])", cache=True)
 def _pinv_svd(A, b, out):
     out[:] = np.linalg.pinv(A) @ b
 
@@ -103,7 +136,14 @@ def pinv_apply(A, L, b, out, max_cond):
 @njit(cache=True, inline="always")
 def matmul_into(T, J, A):
     """``A = T J`` for ``T`` (8, 8) and ``J`` (8, n)."""
-    n = J.shape[1]
+    if J.shape[1] == 6:
+        _matmul_into(T, J, A, 6)
+    else:
+        _matmul_into(T, J, A, J.shape[1])
+
+
+@njit(cache=True, inline="always")
+def _matmul_into(T, J, A, n):
     for i in range(8):
         for j in range(n):
             s = 0.0
@@ -112,7 +152,7 @@ def matmul_into(T, J, A):
             A[i, j] = s
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def law_into(x, J, x_d, T, KT, A, L, v, out, max_cond):
     """``out = (T J)^+ K T (x_d - x)`` (``KT = K @ T``); returns the SVD-fallback count (0 or 1)."""
     for i in range(8):

@@ -32,7 +32,7 @@ from numba import njit, prange
 
 from ._control_kernels import (MAX_NORMAL_COND, chol_solve, factor_normal, law_into, matmul_into, pinv_apply,
                                solve_factored)
-from ._kernels import _chain, _dq_mul
+from ._kernels import NO_NRT, _chain, _dq_mul
 
 # Rosenbrock tableaus in the transformed-variable form of Hairer's RODAS (gamma = 0.25, six stages,
 # stiffly accurate, error estimate k6).  0: Rodas4 (Hairer & Wanner 1996); 1: Rodas4P (Steinebach 1995),
@@ -107,7 +107,7 @@ def _workspace(n):
             np.empty((8, n)), np.empty((n, n)), np.empty(8), np.empty(8), np.empty((8, n)), np.empty((n, n)))
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _finite(v):
     for k in range(v.shape[0]):
         if not math.isfinite(v[k]):
@@ -115,7 +115,7 @@ def _finite(v):
     return True
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _chains(q_true, q_meas, p, w, same_q):
     """Evaluate the true arm at ``q_true`` and the controller's model at ``q_meas`` (``same_q``: the same).
 
@@ -125,20 +125,22 @@ def _chains(q_true, q_meas, p, w, same_q):
     frames, tmp, x_t, J_t, x_c, J_c = w[0], w[1], w[2], w[3], w[4], w[5]
     _chain(q_true, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
     if p[6] and same_q:
-        x_c[:] = x_t
-        J_c[:, :] = J_t
+        for i in range(8):
+            x_c[i] = x_t[i]
+            for j in range(J_t.shape[1]):
+                J_c[i, j] = J_t[i, j]
     else:
         _chain(q_meas, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
     return _finite(x_t) and _finite(x_c)
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _command(p, w, out):
     """The law at the controller's ``x_c, J_c`` (in ``w``); returns the SVD-fallback count."""
     return law_into(w[4], w[5], p[7], p[8], p[9], w[6], w[7], w[8], out, MAX_NORMAL_COND)
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _direction_from(mode, b, Tinv, x_t, J_t, Ai, L, v, out):
     """``dir(q)`` from the true arm's ``x_t, J_t`` (array arguments only: no tuple to copy per call)."""
     n = J_t.shape[1]
@@ -168,13 +170,13 @@ def _direction_from(mode, b, Tinv, x_t, J_t, Ai, L, v, out):
     return pinv_apply(J_t, L, v, out, MAX_NORMAL_COND)
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _direction(p, w, out):
     """``dir(q)`` at the true arm's ``x_t, J_t`` (in ``w``); returns the SVD-fallback count."""
     return _direction_from(p[12], p[13], p[11], w[2], w[3], w[10], w[11], w[9], out)
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _rhs(t, q, p, w, f, dirv, cmd):
     """``f = cmd(q) + cos(freq t) dir(q)``; ``dirv``, ``cmd`` receive the parts.  Returns (finite, fallbacks).
 
@@ -201,7 +203,7 @@ def _rhs(t, q, p, w, f, dirv, cmd):
     return ok, used
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _lu(M, piv):
     """LU with partial pivoting in place; False if singular."""
     n = M.shape[0]
@@ -228,7 +230,7 @@ def _lu(M, piv):
     return True
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _lu_solve(M, piv, b):
     n = M.shape[0]
     for k in range(n):
@@ -249,7 +251,7 @@ def _lu_solve(M, piv, b):
         b[i] = s / M[i, i]
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _hessian(x, J, line, col, tmp, H):
     """``H[:, i, j] = d J[:, i] / d q_j`` of a chain with pose ``x`` and Jacobian ``J``.
 
@@ -281,7 +283,7 @@ def _hessian(x, J, line, col, tmp, H):
                 H[k, b, a] = 0.5 * xc[k]
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _dpinv_apply(M, L, H, Mleft, v, dv, g, out, r, s, y, hv):
     """``out[:, j] = d (M^+ v) / d q_j`` for ``M = Mleft J`` (``Mleft`` None-like: identity when 0-size).
 
@@ -330,7 +332,7 @@ def _dpinv_apply(M, L, H, Mleft, v, dv, g, out, r, s, y, hv):
             out[c, j] = y[c]
 
 
-@njit(cache=True)
+@njit(**NO_NRT)
 def _jacobian_at(t, p, Jm, e, w, g_law, g_dir):
     """``d f / d q`` in closed form (see :func:`_hessian`, :func:`_dpinv_apply`) at the state of the last
     :func:`_rhs` call, whose poses, Jacobians, factors and right-hand sides (in ``w``) and solutions
@@ -340,10 +342,9 @@ def _jacobian_at(t, p, Jm, e, w, g_law, g_dir):
     Returns False when a normal matrix is (nearly) singular, e.g. a redundant arm, whose ``J^T J``
     is singular everywhere: the caller then uses forward differences.
     """
-    H_t, H_c, line, dv, r, s, y, hv, col, tmp8, out = e
+    H_t, H_c, line, dv, r, s, y, hv, col, tmp8, out, empty = e
     frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, Ai, L2 = w
     n = J_t.shape[1]
-    empty = np.empty((0, 8))
     _hessian(x_t, J_t, line, col, tmp8, H_t)
     if p[6]:
         Jc_, Hc_ = J_t, H_t
@@ -400,8 +401,9 @@ def _jacobian_exact(t, q, p, Jm, e):
 
 @njit(cache=True)
 def _exact_workspace(n):
+    # the last entry is the (0, 8) "no left factor" of _dpinv_apply
     return (np.empty((8, n, n)), np.empty((8, n, n)), np.empty((n, 8)), np.empty((8, n)), np.empty(8), np.empty(8),
-            np.empty(n), np.empty(8), np.empty(8), np.empty(8), np.empty((n, n)))
+            np.empty(n), np.empty(8), np.empty(8), np.empty(8), np.empty((n, n)), np.empty((0, 8)))
 
 
 @njit(cache=True)
@@ -439,20 +441,36 @@ def _jacobian(t, q, f0, p, w, Jm, mode):
     return used
 
 
+#: Length of the state vector of :func:`rodas_resume` before ``y``.
+STATE_HEAD = 9
+
+
 @njit(cache=True)
 def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, method):
     """Integrate ``q' = f(t, q)`` from ``t_eval[0]``; ``Q[k] = q(t_eval[k])`` by the dense output.
 
     Returns ``(status, steps, rejected, nfev, njev, fallbacks, t_reached)``.
     """
+    S = np.zeros(STATE_HEAD + q0.shape[0])
+    return rodas_resume(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, method,
+                        t_eval.shape[0], S)
+
+
+@njit(cache=True, nogil=True)
+def rodas_resume(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, method, k_stop, S):
+    """:func:`rodas`, stopping after the first accepted step that fills ``Q[k_stop - 1]``.
+
+    ``S`` carries the state between calls: zeros to start at ``(t_eval[0], q0)``; after a return,
+    ``t, h, steps, rejected, nfev, njev, fallbacks, next output, started`` and ``y``.  Called again
+    with the same ``S`` it continues with the very steps one call would take: at a stop the step was
+    just accepted, so everything else (the right-hand side and the Jacobian at ``y``) is recomputed
+    from ``(t, y)``, bit for bit (that repeated evaluation is not counted in ``nfev``).
+    """
     n = q0.shape[0]
     w = _workspace(n)
     ew = _exact_workspace(n)
     T = t_eval.shape[0]
-    t = t_eval[0]
     t_end = t_eval[T - 1]
-    y = q0.copy()
-    Q[0] = y
     f0 = np.empty(n)
     dirv = np.empty(n)
     cmd = np.empty(n)
@@ -467,24 +485,30 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
     piv = np.empty(n, dtype=np.int64)
     d2 = np.empty(n)
     d3 = np.empty(n)
-    nfev = 0
-    njev = 0
-    steps = 0
-    rejected = 0
-    used = 0
     freq = p[14]
     A_, C_, CT_, D_, H_ = _A[method], _C[method], _CT[method], _D[method], _H[method]
-    h = min(h0, max_step, t_end - t)
-    out_k = 1
     status = OK
-    ok, uu = _rhs(t, y, p, w, f0, dirv, cmd)
-    used += uu
+    if S[8] == 0.0:
+        t = t_eval[0]
+        y = q0.copy()
+        Q[0] = y
+        h = min(h0, max_step, t_end - t)
+        steps = rejected = njev = used = 0
+        nfev = 1
+        out_k = 1
+        ok, uu = _rhs(t, y, p, w, f0, dirv, cmd)
+        used += uu
+    else:
+        t, h = S[0], S[1]
+        steps, rejected, nfev, njev, used, out_k = (int(S[2]), int(S[3]), int(S[4]), int(S[5]), int(S[6]),
+                                                    int(S[7]))
+        y = S[STATE_HEAD:].copy()
+        ok, uu = _rhs(t, y, p, w, f0, dirv, cmd)
     last_used = uu          # the Jacobian reuses this evaluation's factors unless it fell back to the SVD
-    nfev += 1
     if not ok:
         return NOT_FINITE, steps, rejected, nfev, njev, used, t
     need_jac = True
-    while t < t_end:
+    while t < t_end and out_k < k_stop:
         if steps + rejected >= max_steps:
             status = MAX_STEPS
             break
@@ -585,37 +609,32 @@ def rodas(q0, t_eval, p, rtol, atol, h0, max_step, max_steps, jac_mode, Q, metho
             rejected += 1
             need_jac = False
             h *= min(1.0, factor)
-    if status == OK and out_k < T:
+    if status == OK and t >= t_end and out_k < T:
         Q[T - 1] = y
+        out_k = T
+    S[0], S[1], S[2], S[3], S[4], S[5], S[6], S[7], S[8] = t, h, steps, rejected, nfev, njev, used, out_k, 1.0
+    S[STATE_HEAD:] = y
     return status, steps, rejected, nfev, njev, used, t
 
 
 @njit(cache=True)
 def outputs(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw):
     """The true pose, invariant error, command and disturbance velocity at the stored ``Q``."""
-    return _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, 0, Q.shape[0])
+    return outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, 0, Q.shape[0])
 
 
-def _outputs_chunked_impl(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, chunks):
-    # each output point is computed alone, so neither the chunking nor the thread count changes a bit
-    T = Q.shape[0]
-    used = np.zeros(chunks, dtype=np.int64)
-    for c in prange(chunks):
-        used[c] = _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw,
-                                 c * T // chunks, (c + 1) * T // chunks)
-    return used.sum()
-
-
-#: :func:`outputs` over the threads (one run's output grid split in chunks).
-outputs_parallel = njit(cache=True, parallel=True)(_outputs_chunked_impl)
-
-
-@njit(cache=True)
-def _outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1):
+@njit(cache=True, nogil=True)
+def outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1):
+    """:func:`outputs` at the points ``k0 <= k < k1`` only (releases the GIL)."""
     n = Q.shape[1]
-    frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, M, L2 = _workspace(n)
-    cmd = np.empty(n)
-    dirv = np.empty(n)
+    return _output_points(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1,
+                          _workspace(n), np.empty(n), np.empty(n))
+
+
+@njit(**NO_NRT)
+def _output_points(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1, w, cmd, dirv):
+    n = Q.shape[1]
+    frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, M, L2 = w
     used = 0
     x_d, T, KT, Tinv, mode, bvec, freq = p[7], p[8], p[9], p[11], p[12], p[13], p[14]
     # the pose alone unless a velocity is asked for (the Jacobians cost about three times the pose)

@@ -402,9 +402,10 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
     method : {"Rodas4", "Rodas4P", "Rodas4P2"}
         The Rosenbrock method (:data:`dqlib._loop_kernels.METHODS`).
     threads : int, optional
-        Threads for the outputs (the pose, error and velocities at each ``t_eval``,
-        computed point by point, so the result does not depend on it); the integration
-        itself is sequential.
+        With 2 or more, the outputs (the pose, error and velocities at each ``t_eval``,
+        computed point by point, so the result does not depend on it) are computed on a
+        second thread while the integration, which is sequential, goes on
+        (:func:`_pipelined_run`).
 
     Returns
     -------
@@ -418,20 +419,78 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
     Q = np.empty((T, n))
     X, E, TD, DW = (a[0] for a in _out_arrays(1, T, n, flags))
     p = _params(P, 0)
-    with _Threads(threads) as th:
-        start = time.perf_counter()
-        st = _lk.rodas(P["q0"][0], t, p, rtol, atol, _initial_step(t), float(max_step), int(max_steps), jac_mode,
-                       Q, _method(method))
-        if st[0] != _lk.OK:
-            raise _integrator_error([0], np.array([st]), rtol, atol, method)
-        fallbacks = st[5] + _lk.outputs_parallel(Q, t, p, X, E, TD, DW, *map(bool, flags), 4 * th.count)
-        wall = time.perf_counter() - start
+    th = _Threads(threads)
+    start = time.perf_counter()
+    st, fallbacks = _pipelined_run(P["q0"][0], t, p, (rtol, atol, _initial_step(t), float(max_step), int(max_steps),
+                                                      jac_mode), _method(method), Q, (X, E, TD, DW), flags, th.count)
+    wall = time.perf_counter() - start
+    if st[0] != _lk.OK:
+        raise _integrator_error([0], np.array([st]), rtol, atol, method)
     info = {"method": f"{method} (numba)", "jacobian": jacobian, "rtol": rtol, "atol": atol, "steps": st[1],
-            "rejected": st[2], "nfev": st[3], "njev": st[4], "svd_fallbacks": int(fallbacks), "wall_time": wall,
+            "rejected": st[2], "nfev": st[3], "njev": st[4], "svd_fallbacks": int(st[5] + fallbacks),
+            "wall_time": wall,
             "threads": th.count,
             "theta_dot_disturbance": DW, "controller": getattr(P["controllers"][0], "name", None),
             "injection": injection}
     return Trajectory(t=t, e=E, omega=_omega_series(P, t)[0], model="robot", q=Q, x=X, theta_dot=TD, info=info)
+
+
+#: Pieces of the output grid in a single run on two threads (see :func:`_pipelined_run`).
+PIPELINE_SEGMENTS = 16
+_WORKER = []
+
+
+def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
+    """Integrate one run and compute its outputs; returns (integrator status tuple, output SVD fallbacks).
+
+    With one thread: the integration, then the outputs.  With two or more: the output grid is cut
+    into ``PIPELINE_SEGMENTS`` pieces; this thread integrates piece after piece
+    (:func:`dqlib._loop_kernels.rodas_resume`, the same steps as one call) while a second thread
+    computes the outputs of the pieces already integrated, and this thread joins in once the
+    integration is done.  Both kernels release the GIL.  Each output point is computed alone, so the
+    result is the same bits with any number of threads.
+    """
+    T, n = Q.shape
+    S = np.zeros(_lk.STATE_HEAD + n)
+    flags = tuple(map(bool, flags))
+    out = lambda k0, k1: _lk.outputs_range(Q, t, p, *arrays, *flags, k0, k1)
+    if threads < 2:
+        st = _lk.rodas_resume(q0, t, p, *settings, Q, method, T, S)
+        return st, (out(0, T) if st[0] == _lk.OK else 0)
+    import queue
+    from concurrent.futures import ThreadPoolExecutor
+
+    if not _WORKER:
+        _WORKER.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="dqlib-outputs"))
+    pieces = queue.SimpleQueue()
+
+    def drain(block):
+        used = 0
+        while True:
+            try:
+                piece = pieces.get(block=block)
+            except queue.Empty:
+                return used
+            if piece is None:
+                return used
+            used += out(*piece)
+
+    helper = _WORKER[0].submit(drain, True)
+    bounds = np.linspace(0, T, 2 * PIPELINE_SEGMENTS + 1).astype(int)
+    st = None
+    try:
+        for i in range(PIPELINE_SEGMENTS):
+            st = _lk.rodas_resume(q0, t, p, *settings, Q, method, int(bounds[2 * i + 2]), S)
+            if st[0] != _lk.OK:
+                break
+            # two halves per piece, so that the last piece is shared by both threads
+            pieces.put((int(bounds[2 * i]), int(bounds[2 * i + 1])))
+            pieces.put((int(bounds[2 * i + 1]), int(bounds[2 * i + 2])))
+        mine = drain(False) if st[0] == _lk.OK else 0
+    finally:
+        pieces.put(None)
+        theirs = helper.result()
+    return st, mine + theirs
 
 
 def _method(method):

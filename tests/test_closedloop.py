@@ -222,6 +222,31 @@ def test_results_do_not_depend_on_the_thread_count():
     assert "identical" in res.stdout
 
 
+def test_a_resumed_integration_takes_the_same_steps(s, ctrl):
+    """rodas_resume stopped at uneven output indices and continued: the same grid bit for bit, the same counts."""
+    from dqlib import _loop_kernels as lk, closedloop as cl
+
+    t = time_grid(2.0, 1e-3)
+    P, t, _ = cl._single_prepare(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, "J+B", None)
+    p = cl._params(P, 0)
+    settings = (1e-8, 1e-10, cl._initial_step(t), np.inf, 100000, 2)
+    whole = np.empty((t.size, 6))
+    once = lk.rodas(P["q0"][0], t, p, *settings, whole, 2)
+    pieces = np.full((t.size, 6), np.nan)
+    S = np.zeros(lk.STATE_HEAD + 6)
+    for k_stop in (2, 3, 50, 51, 700, t.size):
+        st = lk.rodas_resume(P["q0"][0], t, p, *settings, pieces, 2, k_stop, S)
+        assert st[0] == lk.OK and not np.isnan(pieces[:k_stop]).any()
+    assert np.array_equal(pieces, whole)
+    assert st == once
+
+
+def test_a_failure_on_two_threads_is_an_error_not_a_hang(s, ctrl):
+    t = time_grid(1.0, 1e-3)
+    with pytest.raises(ValueError, match="max_steps"):
+        simulate_robot_fast(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t, max_steps=100, threads=2)
+
+
 def test_discrete_loop_converges_to_the_continuous_loop(s, ctrl):
     """Euler at period h is first order: the gap to the continuous loop halves with h."""
     q0 = s.q_desired + 0.01
