@@ -23,6 +23,11 @@ right-hand side just evaluated at the step's start), by forward differences (``j
 need the exact Jacobian for their order) or the stiff part ``-(T J_c)^+ K T J_t`` only (``jac=1``).  Step control as in
 Hairer's RODAS: ``err = rms(k6 / (atol + rtol max(|q0|, |q1|)))``,
 ``h_new = h min(6, max(0.2, 0.9 err^(-1/4)))``.
+
+As in :mod:`dqlib._control_kernels`, the kernels called per step (``_lu``, ``_lu_solve``, ``_hessian``,
+``_dpinv_apply``) have a body ``*_n`` taking the sizes and are called with the literal sizes of a
+6-joint arm when they apply (the same operations, so the same bits); those that never allocate are
+compiled without reference counting (``NO_NRT``, see :mod:`dqlib._kernels`).
 """
 
 import math
@@ -99,11 +104,11 @@ OK, MAX_STEPS, STEP_TOO_SMALL, NOT_FINITE = 0, 1, 2, 3
 
 @njit(cache=True)
 def _workspace(n):
-    """``frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, M, L2`` of :func:`_rhs`: after a call they hold the
+    """``frames, x_t, J_t, x_c, J_c, A, L, u, v, M, L2`` of :func:`_rhs`: after a call they hold the
     poses and Jacobians, the law's ``A = T J_c``, Cholesky factor ``L`` and right-hand side ``u``, and the
     disturbance direction's matrix ``M``, factor ``L2`` and right-hand side ``v`` (reused by
     :func:`_jacobian_at`)."""
-    return (np.empty((n, 8)), np.empty((3, 8)), np.empty(8), np.empty((8, n)), np.empty(8), np.empty((8, n)),
+    return (np.empty((n, 8)), np.empty(8), np.empty((8, n)), np.empty(8), np.empty((8, n)),
             np.empty((8, n)), np.empty((n, n)), np.empty(8), np.empty(8), np.empty((8, n)), np.empty((n, n)))
 
 
@@ -122,22 +127,22 @@ def _chains(q_true, q_meas, p, w, same_q):
     Returns whether both poses are finite (the chain kernel itself does not check: a step that
     overflowed is rejected by the integrator through this flag).
     """
-    frames, tmp, x_t, J_t, x_c, J_c = w[0], w[1], w[2], w[3], w[4], w[5]
-    _chain(q_true, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
+    frames, x_t, J_t, x_c, J_c = w[0], w[1], w[2], w[3], w[4]
+    _chain(q_true, p[0], p[1], p[2], frames, x_t, J_t, True)
     if p[6] and same_q:
         for i in range(8):
             x_c[i] = x_t[i]
             for j in range(J_t.shape[1]):
                 J_c[i, j] = J_t[i, j]
     else:
-        _chain(q_meas, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+        _chain(q_meas, p[3], p[4], p[5], frames, x_c, J_c, True)
     return _finite(x_t) and _finite(x_c)
 
 
 @njit(**NO_NRT)
 def _command(p, w, out):
     """The law at the controller's ``x_c, J_c`` (in ``w``); returns the SVD-fallback count."""
-    return law_into(w[4], w[5], p[7], p[8], p[9], w[6], w[7], w[8], out, MAX_NORMAL_COND)
+    return law_into(w[3], w[4], p[7], p[8], p[9], w[5], w[6], w[7], out, MAX_NORMAL_COND)
 
 
 @njit(**NO_NRT)
@@ -173,7 +178,7 @@ def _direction_from(mode, b, Tinv, x_t, J_t, Ai, L, v, out):
 @njit(**NO_NRT)
 def _direction(p, w, out):
     """``dir(q)`` at the true arm's ``x_t, J_t`` (in ``w``); returns the SVD-fallback count."""
-    return _direction_from(p[12], p[13], p[11], w[2], w[3], w[10], w[11], w[9], out)
+    return _direction_from(p[12], p[13], p[11], w[1], w[2], w[9], w[10], w[8], out)
 
 
 @njit(**NO_NRT)
@@ -185,13 +190,13 @@ def _rhs(t, q, p, w, f, dirv, cmd):
     their normal matrices into separate buffers (``L``, ``L2`` of :func:`_workspace`), so that
     :func:`_jacobian_at` can re-use both.
     """
-    frames, tmp, x_t, J_t, x_c, J_c, A, L, v, v2, Ai, L2 = w
-    _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, True)
+    frames, x_t, J_t, x_c, J_c, A, L, v, v2, Ai, L2 = w
+    _chain(q, p[0], p[1], p[2], frames, x_t, J_t, True)
     ok = _finite(x_t)
     if p[6]:
         used = law_into(x_t, J_t, p[7], p[8], p[9], A, L, v, cmd, MAX_NORMAL_COND)
     else:
-        _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+        _chain(q, p[3], p[4], p[5], frames, x_c, J_c, True)
         ok = _finite(x_c) and ok
         used = law_into(x_c, J_c, p[7], p[8], p[9], A, L, v, cmd, MAX_NORMAL_COND)
     used += _direction_from(p[12], p[13], p[11], x_t, J_t, Ai, L2, v2, dirv)
@@ -206,7 +211,13 @@ def _rhs(t, q, p, w, f, dirv, cmd):
 @njit(**NO_NRT)
 def _lu(M, piv):
     """LU with partial pivoting in place; False if singular."""
-    n = M.shape[0]
+    if M.shape[0] == 6:
+        return _lu_n(M, piv, 6)
+    return _lu_n(M, piv, M.shape[0])
+
+
+@njit(cache=True, inline="always")
+def _lu_n(M, piv, n):
     for k in range(n):
         p = k
         big = abs(M[k, k])
@@ -232,7 +243,14 @@ def _lu(M, piv):
 
 @njit(**NO_NRT)
 def _lu_solve(M, piv, b):
-    n = M.shape[0]
+    if M.shape[0] == 6:
+        _lu_solve_n(M, piv, b, 6)
+    else:
+        _lu_solve_n(M, piv, b, M.shape[0])
+
+
+@njit(cache=True, inline="always")
+def _lu_solve_n(M, piv, b, n):
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -261,7 +279,14 @@ def _hessian(x, J, line, col, tmp, H):
     ``d J_i / d q_j = 0.25 l_a l_b x = 0.5 l_a J_b`` with ``a = min(i, j)``, ``b = max(i, j)``
     (symmetric, as a Hessian must be).  ``line`` is (n, 8) workspace.
     """
-    n = J.shape[1]
+    if J.shape[1] == 6:
+        _hessian_n(x, J, line, col, tmp, H, 6)
+    else:
+        _hessian_n(x, J, line, col, tmp, H, J.shape[1])
+
+
+@njit(cache=True, inline="always")
+def _hessian_n(x, J, line, col, tmp, H, n):
     xc = tmp
     xc[0] = x[0]
     xc[4] = x[4]
@@ -293,6 +318,14 @@ def _dpinv_apply(M, L, H, Mleft, v, dv, g, out, r, s, y, hv):
     holds ``d v / d q_j`` in its columns.
     """
     m, n = M.shape
+    if m == 8 and n == 6:
+        _dpinv_apply_n(M, L, H, Mleft, v, dv, g, out, r, s, y, hv, 8, 6)
+    else:
+        _dpinv_apply_n(M, L, H, Mleft, v, dv, g, out, r, s, y, hv, m, n)
+
+
+@njit(cache=True, inline="always")
+def _dpinv_apply_n(M, L, H, Mleft, v, dv, g, out, r, s, y, hv, m, n):
     ident = Mleft.shape[0] == 0
     for i in range(m):
         acc = v[i]
@@ -343,7 +376,7 @@ def _jacobian_at(t, p, Jm, e, w, g_law, g_dir):
     is singular everywhere: the caller then uses forward differences.
     """
     H_t, H_c, line, dv, r, s, y, hv, col, tmp8, out, empty = e
-    frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, Ai, L2 = w
+    frames, x_t, J_t, x_c, J_c, A, L, u, v, Ai, L2 = w
     n = J_t.shape[1]
     _hessian(x_t, J_t, line, col, tmp8, H_t)
     if p[6]:
@@ -412,9 +445,9 @@ def _jacobian(t, q, f0, p, w, Jm, mode):
     n = q.shape[0]
     if mode == 1:
         # w holds x, J at q from the last _rhs(t, q) call
-        A, L = w[6], w[7]
-        matmul_into(p[8], w[3] if p[6] else w[5], A)
-        R = p[10] @ (p[8] @ w[3])
+        A, L = w[5], w[6]
+        matmul_into(p[8], w[2] if p[6] else w[4], A)
+        R = p[10] @ (p[8] @ w[2])
         col = np.empty(n)
         if factor_normal(A, L, MAX_NORMAL_COND):
             for j in range(n):
@@ -634,14 +667,14 @@ def outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_
 @njit(**NO_NRT)
 def _output_points(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1, w, cmd, dirv):
     n = Q.shape[1]
-    frames, tmp, x_t, J_t, x_c, J_c, A, L, u, v, M, L2 = w
+    frames, x_t, J_t, x_c, J_c, A, L, u, v, M, L2 = w
     used = 0
     x_d, T, KT, Tinv, mode, bvec, freq = p[7], p[8], p[9], p[11], p[12], p[13], p[14]
     # the pose alone unless a velocity is asked for (the Jacobians cost about three times the pose)
     true_jacobian = store_dw or (store_td and p[6])
     for k in range(k0, k1):
         q = Q[k]
-        _chain(q, p[0], p[1], p[2], frames, tmp, x_t, J_t, true_jacobian)
+        _chain(q, p[0], p[1], p[2], frames, x_t, J_t, true_jacobian)
         if store_x:
             for i in range(8):
                 X[k, i] = x_t[i]
@@ -655,7 +688,7 @@ def _output_points(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store
             if p[6]:
                 used += law_into(x_t, J_t, x_d, T, KT, A, L, u, cmd, MAX_NORMAL_COND)
             else:
-                _chain(q, p[3], p[4], p[5], frames, tmp, x_c, J_c, True)
+                _chain(q, p[3], p[4], p[5], frames, x_c, J_c, True)
                 used += law_into(x_c, J_c, x_d, T, KT, A, L, u, cmd, MAX_NORMAL_COND)
             for i in range(n):
                 TD[k, i] = cmd[i]
@@ -764,12 +797,12 @@ def sampled_one(q0, h, steps, p, delay, limit, hold, substeps, noise, seed, Q, X
         applied = buf[slot] if k >= delay else buf[slot] * 0.0
         Q[k] = q
         if flags[0]:
-            X[k] = w[2]
+            X[k] = w[1]
         if flags[1]:
             for i in range(8):
                 s = 0.0
                 for j in range(8):
-                    s += Tinv[i, j] * (x_d[j] - w[2][j])
+                    s += Tinv[i, j] * (x_d[j] - w[1][j])
                 E[k, i] = s
         used += _direction(p, w, dirv)
         if flags[2]:

@@ -46,7 +46,7 @@ import time
 
 import numpy as np
 
-from . import _loop_kernels as _lk
+from . import _bdf_kernel as _bdf, _loop_kernels as _lk
 from ._validation import (as_array, as_delay, as_noise_sizes, as_positive_scalar, as_speed_limits,
                           as_unit_dual_quaternion)
 from .controllers import KinematicController, as_controller, hinf_T
@@ -399,8 +399,11 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
         differences where a normal matrix is singular (an arm with more than 6 joints);
         ``"fd"``: forward differences (``n`` more right-hand sides per step); ``"stiff"``:
         only ``-(T J)^+ K T J`` (inexact: many more steps).
-    method : {"Rodas4", "Rodas4P", "Rodas4P2"}
-        The Rosenbrock method (:data:`dqlib._loop_kernels.METHODS`).
+    method : {"Rodas4P2", "Rodas4", "Rodas4P", "BDF"}
+        A Rosenbrock method (:data:`dqlib._loop_kernels.METHODS`) or ``"BDF"``, scipy's
+        variable-order BDF compiled (:mod:`dqlib._bdf_kernel`): about half the right-hand
+        sides, but at the same tolerances about four times the error of Rodas4P2 (the
+        performance page measures both).
     threads : int, optional
         With 2 or more, the outputs (the pose, error and velocities at each ``t_eval``,
         computed point by point, so the result does not depend on it) are computed on a
@@ -422,7 +425,7 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
     th = _Threads(threads)
     start = time.perf_counter()
     st, fallbacks = _pipelined_run(P["q0"][0], t, p, (rtol, atol, _initial_step(t), float(max_step), int(max_steps),
-                                                      jac_mode), _method(method), Q, (X, E, TD, DW), flags, th.count)
+                                                      jac_mode), _method(method, bdf=True), Q, (X, E, TD, DW), flags, th.count)
     wall = time.perf_counter() - start
     if st[0] != _lk.OK:
         raise _integrator_error([0], np.array([st]), rtol, atol, method)
@@ -451,11 +454,16 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     result is the same bits with any number of threads.
     """
     T, n = Q.shape
-    S = np.zeros(_lk.STATE_HEAD + n)
+    if method == _BDF:
+        state = _bdf.bdf_state(n)
+        integrate = lambda k_stop: _bdf.bdf_resume(q0, t, p, *settings, Q, k_stop, state)
+    else:
+        S = np.zeros(_lk.STATE_HEAD + n)
+        integrate = lambda k_stop: _lk.rodas_resume(q0, t, p, *settings, Q, method, k_stop, S)
     flags = tuple(map(bool, flags))
     out = lambda k0, k1: _lk.outputs_range(Q, t, p, *arrays, *flags, k0, k1)
     if threads < 2:
-        st = _lk.rodas_resume(q0, t, p, *settings, Q, method, T, S)
+        st = integrate(T)
         return st, (out(0, T) if st[0] == _lk.OK else 0)
     import queue
     from concurrent.futures import ThreadPoolExecutor
@@ -480,7 +488,7 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     st = None
     try:
         for i in range(PIPELINE_SEGMENTS):
-            st = _lk.rodas_resume(q0, t, p, *settings, Q, method, int(bounds[2 * i + 2]), S)
+            st = integrate(int(bounds[2 * i + 2]))
             if st[0] != _lk.OK:
                 break
             # two halves per piece, so that the last piece is shared by both threads
@@ -493,10 +501,15 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     return st, mine + theirs
 
 
-def _method(method):
-    if method not in _lk.METHODS:
-        raise ValueError(f"method must be one of {_lk.METHODS}, got {method!r}")
-    return _lk.METHODS.index(method)
+_BDF = len(_lk.METHODS)
+
+
+def _method(method, bdf=False):
+    """The kernel code of ``method`` (a Rosenbrock tableau, or ``_BDF`` where ``bdf`` allows it)."""
+    known = _lk.METHODS + (("BDF",) if bdf else ())
+    if method not in known:
+        raise ValueError(f"method must be one of {known}, got {method!r}")
+    return known.index(method)
 
 
 _JACOBIANS = {"fd": 0, "stiff": 1, "exact": 2}

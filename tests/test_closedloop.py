@@ -241,6 +241,38 @@ def test_a_resumed_integration_takes_the_same_steps(s, ctrl):
     assert st == once
 
 
+def test_compiled_bdf_matches_radau_and_scipys_bdf(s, ctrl):
+    """method="BDF" (scipy's BDF ported): within 1e-8 |q| of Radau at rtol 1e-9, and scipy's own BDF at
+    the same tolerances takes about as many right-hand sides (the port is the same method)."""
+    t = time_grid(3.0, 1e-3)
+    args = (s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, t)
+    ref = simulate_robot(*args, method="Radau", rtol=1e-12, atol=1e-14)
+    fast = simulate_robot_fast(*args, method="BDF", rtol=1e-9, atol=1e-11)
+    assert np.abs(fast.q - ref.q).max() <= 1e-8 * np.abs(ref.q).max()
+    assert np.abs(fast.theta_dot - ref.theta_dot).max() <= 1e-8 * np.abs(ref.theta_dot).max()
+    scipy_bdf = simulate_robot(*args, method="BDF", rtol=1e-9, atol=1e-11)
+    assert 0.8 <= fast.info["nfev"] / scipy_bdf.info["nfev"] <= 1.25, (fast.info["nfev"], scipy_bdf.info["nfev"])
+    two = simulate_robot_fast(*args, method="BDF", rtol=1e-9, atol=1e-11, threads=2)
+    assert np.array_equal(two.q, fast.q) and np.array_equal(two.theta_dot, fast.theta_dot)
+
+
+def test_a_resumed_bdf_integration_takes_the_same_steps(s, ctrl):
+    from dqlib import _bdf_kernel as bk, closedloop as cl
+
+    P, t, _ = cl._single_prepare(s.robot, ctrl, s.q_init, s.x_d, s.B, s.omega, time_grid(2.0, 1e-3), "J+B", None)
+    p = cl._params(P, 0)
+    settings = (1e-9, 1e-11, cl._initial_step(t), np.inf, 100000, 2)
+    whole = np.empty((t.size, 6))
+    once = bk.bdf_resume(P["q0"][0], t, p, *settings, whole, t.size, bk.bdf_state(6))
+    pieces = np.full((t.size, 6), np.nan)
+    state = bk.bdf_state(6)
+    for k_stop in (2, 3, 50, 51, 700, t.size):
+        st = bk.bdf_resume(P["q0"][0], t, p, *settings, pieces, k_stop, state)
+        assert st[0] == 0 and not np.isnan(pieces[:k_stop]).any()
+    assert np.array_equal(pieces, whole)
+    assert st == once
+
+
 def test_a_failure_on_two_threads_is_an_error_not_a_hang(s, ctrl):
     t = time_grid(1.0, 1e-3)
     with pytest.raises(ValueError, match="max_steps"):
@@ -339,6 +371,10 @@ def test_bad_inputs(s, ctrl):
         simulate_robot_fast(R, ctrl, np.full(6, np.nan), x, B, w, t)
     with pytest.raises(ValueError, match="x_d"):
         simulate_robot_batch(R, ctrl, q, 2 * x, B, w, t)
+    with pytest.raises(ValueError, match=r"method must be one of \('Rodas4', 'Rodas4P', 'Rodas4P2'\)"):
+        simulate_robot_batch(R, ctrl, q, x, B, w, t, method="BDF")      # the batch is Rosenbrock only
+    with pytest.raises(ValueError, match="method must be one of .*'BDF'"):
+        simulate_robot_fast(R, ctrl, q, x, B, w, t, method="bdf")
     with pytest.raises(ValueError, match="q0.*controllers|controllers.*q0|stacks"):
         simulate_robot_batch(R, [ctrl] * 3, np.tile(q, (2, 1)), x, B, w, t)
     with pytest.raises(ValueError, match="t_eval"):
