@@ -332,11 +332,12 @@ def closed_loop(repeat, runs=1000, threads=2):
     """Closed-loop rows (issue 13): the 10 s Section V run from x_init, 1 ms output grid, per run.
 
     today's ``simulate_robot`` (LSODA, Python RHS), ``simulate_robot_fast`` (compiled Rodas4P2 with the
-    closed-form Jacobian; its outputs on ``threads`` threads, then on 1, then with the difference-quotient
-    Jacobian of the first version, then the integration alone), ``simulate_robot_batch`` per run (``runs`` random initial angles, 10 ms output grid, ``threads``
-    threads), the sampled loop (h = 1 ms, Euler), each the median of ``repeat`` interleaved rounds
-    (:func:`interleaved_medians`; the batch: of 3 runs),
-    and the agreement of the paths with Radau at rtol 1e-12 in the same run.
+    closed-form Jacobian; its outputs computed on a second thread while the integration goes on, then on one
+    thread; the compiled BDF on two threads; Rodas4P2 with the difference-quotient Jacobian of the first version;
+    the integrations alone), ``simulate_robot_batch`` per run (``runs`` random initial angles, 10 ms output
+    grid, ``threads`` threads), the sampled loop (h = 1 ms, Euler), each the median of ``repeat`` interleaved
+    rounds (:func:`interleaved_medians`; the batch: of 3 runs), and the agreement of the paths with Radau at
+    rtol 1e-12 in the same run.
     """
     import numba
 
@@ -355,13 +356,17 @@ def closed_loop(repeat, runs=1000, threads=2):
         return interleaved_medians({"one": fn}, k)["one"]
 
     fast = lambda **kw: simulate_robot_fast(*args, **kw)
+    bdf = dict(method="BDF", rtol=BDF_RTOL, atol=BDF_RTOL / 100)
     rows = interleaved_medians(
         {"simulate_robot (LSODA, today)": lambda: simulate_robot(*args),
-         "simulate_robot_fast (Rodas4P2, numba; outputs on 2 threads)": lambda: fast(threads=threads),
+         "simulate_robot_fast (Rodas4P2, numba; outputs on a second thread during the integration)":
+             lambda: fast(threads=threads),
          "simulate_robot_fast, 1 thread": lambda: fast(threads=1),
+         f"simulate_robot_fast, method='BDF' (rtol {BDF_RTOL:g}), 2 threads": lambda: fast(threads=threads, **bdf),
          "simulate_robot_fast, 1 thread, difference-quotient Jacobian": lambda: fast(threads=1, jacobian="fd"),
-         "of which the integration alone (no outputs, 1 thread)":
+         "of which the integration alone (Rodas4P2, no outputs, 1 thread)":
              lambda: simulate_robot_batch(*args, threads=1, store=()),
+         f"the integration alone, BDF (rtol {BDF_RTOL:g})": lambda: bdf_integration(s, c, t, BDF_RTOL),
          "simulate_sampled (h = 1 ms, Euler)":
              lambda: simulate_sampled(s.robot, c, s.q_init, s.x_d, s.B, s.omega, h=1e-3, t1=10.0)}, repeat)
     rng = np.random.default_rng(SEED)
@@ -375,28 +380,51 @@ def closed_loop(repeat, runs=1000, threads=2):
     old = simulate_robot(*args)
     fd = simulate_robot_fast(*args, jacobian="fd")
     fast = simulate_robot_fast(*args)
+    via_bdf = simulate_robot_fast(*args, **bdf)
     scale = float(np.abs(ref.q).max())
     agreement = {"simulate_robot vs Radau 1e-12: max |dq| / max |q|": float(np.abs(old.q - ref.q).max()) / scale,
                  "simulate_robot_fast vs Radau 1e-12: max |dq| / max |q|": float(np.abs(fast.q - ref.q).max()) / scale,
                  "simulate_robot_fast vs Radau 1e-12: max |de| / max |e|":
                      float(np.abs(fast.e - ref.e).max() / np.abs(ref.e).max()),
                  "simulate_robot_fast, difference-quotient Jacobian vs Radau 1e-12: max |dq| / max |q|":
-                     float(np.abs(fd.q - ref.q).max()) / scale}
+                     float(np.abs(fd.q - ref.q).max()) / scale,
+                 f"simulate_robot_fast, method='BDF' (rtol {BDF_RTOL:g}) vs Radau 1e-12: max |dq| / max |q|":
+                     float(np.abs(via_bdf.q - ref.q).max()) / scale}
     old_t = rows["simulate_robot (LSODA, today)"]
     # what accuracy costs in a single run: looser tolerances, fewer steps (outputs included, as the second row)
     trade = []
-    for rtol in (1e-8, 3e-8, 1e-7):
-        run = simulate_robot_fast(*args, rtol=rtol, atol=rtol / 100)
-        trade.append({"rtol": rtol, "atol": rtol / 100, "steps": int(run.info["steps"]),
-                      "ms": 1e3 * med(lambda: simulate_robot_fast(*args, rtol=rtol, atol=rtol / 100, threads=threads),
-                                      repeat),
+    for method, rtol in (("Rodas4P2", 1e-8), ("Rodas4P2", 3e-8), ("Rodas4P2", 1e-7), ("BDF", 1e-8), ("BDF", 1e-9),
+                         ("BDF", 3e-10)):
+        kw = dict(method=method, rtol=rtol, atol=rtol / 100)
+        run = simulate_robot_fast(*args, **kw)
+        trade.append({"method": method, "rtol": rtol, "atol": rtol / 100, "steps": int(run.info["steps"]),
+                      "nfev": int(run.info["nfev"]),
+                      "ms": 1e3 * med(lambda: simulate_robot_fast(*args, threads=threads, **kw), repeat),
                       "max |dq| / max |q| vs Radau 1e-12": float(np.abs(run.q - ref.q).max()) / scale})
     return {"times_s": rows, "speedups_vs_simulate_robot": {k: old_t / v for k, v in rows.items()},
             "per_evaluation_us": kernel_costs(s, c, repeat), "tolerance_trade": trade, "reference_error": agreement["simulate_robot vs Radau 1e-12: max |dq| / max |q|"],
             "batch_total_s": total, "batch_runs": runs, "threads": threads, "agreement": agreement,
             "fast_steps": int(fast.info["steps"]), "fast_nfev": int(fast.info["nfev"]),
             "fast_nfev_difference_quotient_jacobian": int(fd.info["nfev"]),
+            "bdf_rtol": BDF_RTOL, "bdf_steps": int(via_bdf.info["steps"]), "bdf_nfev": int(via_bdf.info["nfev"]),
+            "bdf_njev": int(via_bdf.info["njev"]),
             "load_average_1min": round(os.getloadavg()[0], 2)}
+
+
+#: Tolerance of the compiled BDF rows (``atol = rtol / 100``): within 1e-8 of the tight reference (a tenth
+#: of Rodas4P2's tolerance gives about four times its error; see the tolerance rows).
+BDF_RTOL = 1e-9
+
+
+def bdf_integration(s, c, t, rtol):
+    """The compiled BDF integration of the Section V run alone (the kernel, no outputs); returns the steps."""
+    from dqlib import _bdf_kernel as bk, closedloop as cl
+
+    P, t, _ = cl._single_prepare(s.robot, c, s.q_init, s.x_d, s.B, s.omega, t, "J+B", None)
+    Q = np.empty((t.size, P["n"]))
+    st = bk.bdf_resume(P["q0"][0], t, cl._params(P, 0), rtol, rtol / 100, cl._initial_step(t), np.inf, 10**6, 2,
+                       Q, t.size, bk.bdf_state(P["n"]))
+    return st[1]
 
 
 def interleaved_medians(fns, repeat):

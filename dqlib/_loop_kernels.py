@@ -669,8 +669,10 @@ def _output_points(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store
     n = Q.shape[1]
     frames, x_t, J_t, x_c, J_c, A, L, u, v, M, L2 = w
     used = 0
+    if not (store_x or store_e or store_td or store_dw):
+        return used                 # nothing asked for (a batch with store=()): no chain either
     x_d, T, KT, Tinv, mode, bvec, freq = p[7], p[8], p[9], p[11], p[12], p[13], p[14]
-    # the pose alone unless a velocity is asked for (the Jacobians cost about three times the pose)
+    # the pose alone unless a velocity is asked for (with its Jacobian the chain costs half as much again)
     true_jacobian = store_dw or (store_td and p[6])
     for k in range(k0, k1):
         q = Q[k]
