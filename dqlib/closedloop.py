@@ -9,7 +9,8 @@ runs per step.
 - :func:`simulate_robot_fast`: one continuous-time run, same arguments and
   result as :func:`~dqlib.simulation.simulate_robot`; Rodas4P2 (a stiffly
   accurate, L-stable Rosenbrock method of order 4, Hairer & Wanner; Steinebach)
-  with the Jacobian of the full right-hand side in closed form.
+  with the Jacobian of the full right-hand side in closed form, or
+  ``method="BDF"``, scipy's variable-order BDF compiled (:mod:`dqlib._bdf_kernel`).
 - :func:`simulate_robot_batch`: many continuous-time runs in one call, in
   parallel threads (numba ``prange``; each run is computed by the same code
   whatever the number of threads, so the results do not depend on it).
@@ -36,7 +37,9 @@ companion's Makefile and ``conftest.py`` set ``NUMBA_NUM_THREADS=2``, so a
 batch uses both cores of a 2-core machine.  Each run is integrated whole by
 one thread, so the results do not depend on the thread count (a test compares
 1 and 2 threads bit for bit); ``threads`` above the start-up limit is capped
-at it (``info["threads"]`` says what was used).
+at it (``info["threads"]`` says what was used).  A single run on two or more
+threads computes its outputs on a second (Python) thread while the integration
+goes on (:func:`_pipelined_run`); the integration itself is sequential.
 """
 
 from dataclasses import dataclass, field
