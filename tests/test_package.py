@@ -73,6 +73,19 @@ def test_the_kernel_cache_is_discarded_when_any_kernel_source_changes(tmp_path):
     assert (cache / "dqlib-kernels.sha256").read_text().strip() == _jit_cache.source_digest(tmp_path, modules)
 
 
+def test_every_module_with_cached_kernels_is_in_the_digest():
+    # a module whose numba kernels are cached but missing from KERNEL_MODULES would keep stale kernels of
+    # the modules it calls (the hazard the digest exists for)
+    import re
+
+    from dqlib import _jit_cache
+
+    package = Path(_jit_cache.__file__).parent
+    cached = {f.stem for f in package.glob("*.py")
+              if re.search(r"cache=True|\*\*NO_NRT", f.read_text()) and f.stem != "_jit_cache"}
+    assert cached == set(_jit_cache.KERNEL_MODULES), cached ^ set(_jit_cache.KERNEL_MODULES)
+
+
 def test_the_kernel_cache_check_leaves_a_redirected_cache_alone(tmp_path, monkeypatch):
     from dqlib import _jit_cache
 
