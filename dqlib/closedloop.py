@@ -45,6 +45,7 @@ goes on (:func:`_pipelined_run`); the integration itself is sequential.
 from dataclasses import dataclass, field
 import math
 import numbers
+import os
 import time
 
 import numpy as np
@@ -443,7 +444,9 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
 
 #: Pieces of the output grid in a single run on two threads (see :func:`_pipelined_run`).
 PIPELINE_SEGMENTS = 16
-_WORKER = []
+_WORKER = []          # the output thread of _pipelined_run, started on first use
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_WORKER.clear)   # a forked child has the executor but not its thread
 
 
 def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):

@@ -241,6 +241,31 @@ def test_a_resumed_integration_takes_the_same_steps(s, ctrl):
     assert st == once
 
 
+_FORK_SCRIPT = textwrap.dedent("""
+    import os
+    import numpy as np
+    from dqlib import HInfController, closed_form_gain
+    from dqlib.closedloop import simulate_robot_fast
+    from dqlib.experiment import ALPHA, section_v, time_grid
+    s = section_v()
+    c = HInfController(closed_form_gain(s.Bw, s.gamma, ALPHA))
+    run = lambda: simulate_robot_fast(s.robot, c, s.q_init, s.x_d, s.B, s.omega, time_grid(0.3, 1e-3), threads=2)
+    a = run()                       # starts the output thread
+    pid = os.fork()
+    if pid == 0:                    # the child has the executor object but not its thread
+        os._exit(0 if np.array_equal(run().q, a.q) else 3)
+    print("child", os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]))
+""")
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this platform")
+def test_a_forked_child_gets_its_own_output_thread():
+    env = dict(os.environ, NUMBA_NUM_THREADS="2", PYTHONPATH=str(ROOT))
+    res = subprocess.run([sys.executable, "-c", _FORK_SCRIPT], env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "child 0" in res.stdout
+
+
 def test_compiled_bdf_matches_radau_and_scipys_bdf(s, ctrl):
     """method="BDF" (scipy's BDF ported): within 1e-8 |q| of Radau at rtol 1e-9, and scipy's own BDF at
     the same tolerances takes about as many right-hand sides (the port is the same method)."""
