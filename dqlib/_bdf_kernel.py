@@ -10,7 +10,9 @@ the iteration fails to converge), scipy's error estimate, order selection and de
 
 Where the Rosenbrock method of :func:`dqlib._loop_kernels.rodas` spends six right-hand sides and
 one Jacobian on every step, this one spends one or two right-hand sides per step and a Jacobian
-every few dozen steps: on the Section V run about half the right-hand sides in all.
+only when its Newton iteration stalls: on the Section V run (rtol 1e-9) 3382 right-hand sides and
+35 Jacobians against Rodas4P2's 4208 and 677 (rtol 1e-8), two thirds of its time, at four times
+its error.
 
 Like :func:`~dqlib._loop_kernels.rodas_resume` it can stop after the step that fills a given
 output point and continue later with the same steps (its whole state is in the ``state`` arrays),

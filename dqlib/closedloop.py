@@ -405,9 +405,10 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
         only ``-(T J)^+ K T J`` (inexact: many more steps).
     method : {"Rodas4P2", "Rodas4", "Rodas4P", "BDF"}
         A Rosenbrock method (:data:`dqlib._loop_kernels.METHODS`) or ``"BDF"``, scipy's
-        variable-order BDF compiled (:mod:`dqlib._bdf_kernel`): about half the right-hand
-        sides, but at the same tolerances about four times the error of Rodas4P2 (the
-        performance page measures both).
+        variable-order BDF compiled (:mod:`dqlib._bdf_kernel`): fewer right-hand sides and
+        far fewer Jacobians (two thirds of Rodas4P2's integration time on Section V), but at a
+        tenth of Rodas4P2's tolerance still four times its error (the performance page
+        measures both).
     threads : int, optional
         With 2 or more, the outputs (the pose, error and velocities at each ``t_eval``,
         computed point by point, so the result does not depend on it) are computed on a
