@@ -455,7 +455,8 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
 
     With one thread: the integration, then the outputs.  With two or more: the output grid is cut
     into ``PIPELINE_SEGMENTS`` pieces; this thread integrates piece after piece
-    (:func:`dqlib._loop_kernels.rodas_resume`, the same steps as one call) while a second thread
+    (:func:`dqlib._loop_kernels.rodas_resume` or :func:`dqlib._bdf_kernel.bdf_resume`, the same
+    steps as one call) while a second thread
     computes the outputs of the pieces already integrated, and this thread joins in once the
     integration is done.  Both kernels release the GIL.  Each output point is computed alone, so the
     result is the same bits with any number of threads.
