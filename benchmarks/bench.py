@@ -446,7 +446,8 @@ def interleaved_medians(fns, repeat):
 
 
 def kernel_costs(s, c, repeat, calls=20000):
-    """Cost in us of one right-hand side, one closed-form Jacobian and one output point of the compiled loop.
+    """Cost in us of one right-hand side, one closed-form Jacobian and one output point of the compiled loop
+    (computed by blocks of points, :mod:`dqlib._lane_kernels`, and one point at a time).
 
     Each is timed in a compiled loop of ``calls`` evaluations at configurations 1e-9 rad apart (median of
     ``repeat``), at the Section V start, so that the single run's time can be read as steps x stages.
@@ -486,7 +487,10 @@ def kernel_costs(s, c, repeat, calls=20000):
              "closed-form Jacobian (re-using the right-hand side's factors)":
              lambda: jacobian_loop(np.array(s.q_init, dtype=float), p, calls),
              "output point (pose, error, law, disturbance velocity)":
-             lambda: lk.outputs(Q, t, p, X, E, TD, DW, True, True, True, True)}
+             lambda: lk.outputs(Q, t, p, X, E, TD, DW, True, True, True, True),
+             "output point, one point at a time (the code the blocks of points reproduce bit for bit)":
+             lambda: lk._output_points(Q, t, p, X, E, TD, DW, True, True, True, True, 0, calls, lk._workspace(n),
+                                       np.empty(n), np.empty(n))}
     return {name: 1e6 * seconds / calls for name, seconds in interleaved_medians(cases, repeat).items()}
 
 

@@ -18,7 +18,7 @@ import os
 from pathlib import Path
 
 #: The modules with ``@njit(cache=True)`` functions, which may call one another.
-KERNEL_MODULES = ("_kernels", "_control_kernels", "_loop_kernels", "_bdf_kernel", "sampled_data")
+KERNEL_MODULES = ("_kernels", "_control_kernels", "_lane_kernels", "_loop_kernels", "_bdf_kernel", "sampled_data")
 
 #: The stamp file (in the cache directory) holding the digest the cache was built from.
 STAMP = "dqlib-kernels.sha256"

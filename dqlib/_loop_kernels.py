@@ -28,6 +28,10 @@ As in :mod:`dqlib._control_kernels`, the kernels called per step (``_lu``, ``_lu
 ``_dpinv_apply``) have a body ``*_n`` taking the sizes and are called with the literal sizes of a
 6-joint arm when they apply (the same operations, so the same bits); those that never allocate are
 compiled without reference counting (``NO_NRT``, see :mod:`dqlib._kernels`).
+
+The outputs (pose, error, command and disturbance velocity at every stored point) are computed by blocks of
+points on SIMD registers (:mod:`dqlib._lane_kernels`), with the one-point code :func:`_output_points` as the
+reference they reproduce bit for bit and the fallback where a pseudo-inverse needs the SVD.
 """
 
 import math
@@ -37,7 +41,9 @@ from numba import njit, prange
 
 from ._control_kernels import (MAX_NORMAL_COND, chol_solve, factor_normal, law_into, matmul_into, pinv_apply,
                                solve_factored)
-from ._kernels import NO_NRT, _chain, _dq_mul
+from ._kernels import NO_NRT, _chain, _dq_mul, _dq_mul_s
+from ._lane_kernels import (LANES, lane_chain, lane_matmul, lane_matvec_diff, lane_pinv_apply,
+                            lane_workspace)
 
 # Rosenbrock tableaus in the transformed-variable form of Hairer's RODAS (gamma = 0.25, six stages,
 # stiffly accurate, error estimate k6).  0: Rodas4 (Hairer & Wanner 1996); 1: Rodas4P (Steinebach 1995),
@@ -658,10 +664,106 @@ def outputs(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw):
 
 @njit(cache=True, nogil=True)
 def outputs_range(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1):
-    """:func:`outputs` at the points ``k0 <= k < k1`` only (releases the GIL)."""
+    """:func:`outputs` at the points ``k0 <= k < k1`` only (releases the GIL).
+
+    Computed a block of points at a time (:func:`_output_points_lanes`): the same bits as
+    :func:`_output_points`, the one-point code, in about half the time (the performance page has both).
+    """
     n = Q.shape[1]
-    return _output_points(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1,
-                          _workspace(n), np.empty(n), np.empty(n))
+    return _output_points_lanes(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1,
+                                _workspace(n), np.empty(n), np.empty(n), lane_workspace(n))
+
+
+@njit(**NO_NRT)
+def _output_points_lanes(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw, k0, k1, w, cmd, dirv,
+                         lw):
+    """:func:`_output_points` by blocks of ``LANES`` points (:mod:`dqlib._lane_kernels`); a point whose
+    pseudo-inverse needs the SVD is recomputed by :func:`_output_points`.  Returns the SVD-fallback count."""
+    CSD, Pa, Pb, F, XL, JL, XC, JC, V, A, L, U, D, S, flags = lw
+    n = Q.shape[1]
+    used = 0
+    if not (store_x or store_e or store_td or store_dw):
+        return used
+    x_d, T, KT, Tinv, mode, bvec, freq = p[7], p[8], p[9], p[11], p[12], p[13], p[14]
+    true_jacobian = store_dw or (store_td and p[6])
+    # Every block is computed on all LANES lanes (the last rows repeated past k1): with the lane count
+    # a compile-time constant the lane loops run twice as fast as with a run-time count (measured).
+    nl = LANES
+    for b0 in range(k0, k1, LANES):
+        valid = min(LANES, k1 - b0)
+        for l in range(nl):
+            flags[2 * LANES + l] = 0.0
+        lane_chain(Q, b0, k1 - 1, nl, p[0], p[1], p[2], CSD, Pa, Pb, F, XL, JL, true_jacobian)
+        if store_x:
+            _scatter(XL, X, b0, valid, 8)
+        if store_e:
+            lane_matvec_diff(Tinv, x_d, XL, V, nl)
+            _scatter(V, E, b0, valid, 8)
+        if store_td:
+            if p[6]:
+                lane_matvec_diff(KT, x_d, XL, V, nl)
+                lane_matmul(T, JL, A, n, nl)
+            else:
+                lane_chain(Q, b0, k1 - 1, nl, p[3], p[4], p[5], CSD, Pa, Pb, F, XC, JC, True)
+                lane_matvec_diff(KT, x_d, XC, V, nl)
+                lane_matmul(T, JC, A, n, nl)
+            lane_pinv_apply(A, V, U, L, D, S, flags, MAX_NORMAL_COND, n, nl)
+            _scatter(U, TD, b0, valid, n)
+        if store_dw:
+            if mode == 4:
+                for i in range(n):
+                    for l in range(nl):
+                        U[i * LANES + l] = bvec[i]
+            else:
+                _direction_vector(mode, bvec, Tinv, XL, V, nl)
+                if mode == 1:
+                    lane_matmul(Tinv, JL, A, n, nl)
+                    lane_pinv_apply(A, V, U, L, D, S, flags, MAX_NORMAL_COND, n, nl)
+                else:
+                    lane_pinv_apply(JL, V, U, L, D, S, flags, MAX_NORMAL_COND, n, nl)
+            for l in range(valid):
+                c = math.cos(freq * t_eval[b0 + l])
+                for i in range(n):
+                    DW[b0 + l, i] = c * U[i * LANES + l]
+        for l in range(valid):
+            if flags[2 * LANES + l] != 0.0:
+                used += _output_points(Q, t_eval, p, X, E, TD, DW, store_x, store_e, store_td, store_dw,
+                                       b0 + l, b0 + l + 1, w, cmd, dirv)
+    return used
+
+
+@njit(cache=True, inline="always")
+def _scatter(B, out, b0, nl, rows):
+    # lane buffer B (rows, LANES) -> out[b0 + l, :rows]
+    for l in range(nl):
+        for i in range(rows):
+            out[b0 + l, i] = B[i * LANES + l]
+
+
+@njit(cache=True, inline="always")
+def _direction_vector(mode, b, Tinv, XL, V, nl):
+    """The vector ``v`` of ``dir = A^+ v`` (:func:`_direction_from`) in lanes, for modes 0 to 3."""
+    if mode == 1:
+        for i in range(8):
+            s = 0.0
+            for k in range(8):
+                s += Tinv[i, k] * b[k]
+            for l in range(nl):
+                V[i * LANES + l] = s
+    elif mode == 0:
+        for i in range(8):
+            for l in range(nl):
+                V[i * LANES + l] = b[i]
+    else:
+        for l in range(nl):
+            x0, x1, x2, x3 = XL[l], XL[LANES + l], XL[2 * LANES + l], XL[3 * LANES + l]
+            x4, x5, x6, x7 = XL[4 * LANES + l], XL[5 * LANES + l], XL[6 * LANES + l], XL[7 * LANES + l]
+            if mode == 2:
+                r = _dq_mul_s(b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], x0, x1, x2, x3, x4, x5, x6, x7)
+            else:
+                r = _dq_mul_s(x0, x1, x2, x3, x4, x5, x6, x7, b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7])
+            for i in range(8):
+                V[i * LANES + l] = r[i] * 0.5
 
 
 @njit(**NO_NRT)

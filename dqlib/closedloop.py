@@ -411,7 +411,7 @@ def simulate_robot_fast(robot, controller, q0, x_d, B, omega, t_eval, *, injecti
         measures both).
     threads : int, optional
         With 2 or more, the outputs (the pose, error and velocities at each ``t_eval``,
-        computed point by point, so the result does not depend on it) are computed on a
+        each point's arithmetic its own, so the result does not depend on it) are computed on a
         second thread while the integration, which is sequential, goes on
         (:func:`_pipelined_run`).
 
@@ -458,8 +458,9 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     (:func:`dqlib._loop_kernels.rodas_resume` or :func:`dqlib._bdf_kernel.bdf_resume`, the same
     steps as one call) while a second thread
     computes the outputs of the pieces already integrated, and this thread joins in once the
-    integration is done.  Both kernels release the GIL.  Each output point is computed alone, so the
-    result is the same bits with any number of threads.
+    integration is done.  Both kernels release the GIL.  Each output point's arithmetic is its own
+    (the outputs are computed by blocks of ``_lk.LANES`` points, one lane per point, and the pieces
+    start on whole blocks), so the result is the same bits with any number of threads.
     """
     T, n = Q.shape
     if method == _BDF:
@@ -492,7 +493,9 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
             used += out(*piece)
 
     helper = _WORKER[0].submit(drain, True)
-    bounds = np.linspace(0, T, 2 * PIPELINE_SEGMENTS + 1).astype(int)
+    # piece boundaries on whole blocks of the output kernel (a partial block costs a whole one)
+    bounds = np.minimum(np.round(np.linspace(0, T, 2 * PIPELINE_SEGMENTS + 1) / _lk.LANES).astype(int) * _lk.LANES, T)
+    bounds[-1] = T
     st = None
     try:
         for i in range(PIPELINE_SEGMENTS):
