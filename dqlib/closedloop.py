@@ -454,10 +454,10 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     """Integrate one run and compute its outputs; returns (integrator status tuple, output SVD fallbacks).
 
     With one thread: the integration, then the outputs.  With two or more: the output grid is cut
-    into ``PIPELINE_SEGMENTS`` pieces; this thread integrates piece after piece
+    into segments (:func:`_pieces`); this thread integrates segment after segment
     (:func:`dqlib._loop_kernels.rodas_resume` or :func:`dqlib._bdf_kernel.bdf_resume`, the same
     steps as one call) while a second thread
-    computes the outputs of the pieces already integrated, and this thread joins in once the
+    computes the outputs of the segments already integrated, and this thread joins in once the
     integration is done.  Both kernels release the GIL.  Each output point's arithmetic is its own
     (the outputs are computed by blocks of ``_lk.LANES`` points, one lane per point, and the pieces
     start on whole blocks), so the result is the same bits with any number of threads.
@@ -493,23 +493,44 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
             used += out(*piece)
 
     helper = _WORKER[0].submit(drain, True)
-    # piece boundaries on whole blocks of the output kernel (a partial block costs a whole one)
-    bounds = np.minimum(np.round(np.linspace(0, T, 2 * PIPELINE_SEGMENTS + 1) / _lk.LANES).astype(int) * _lk.LANES, T)
-    bounds[-1] = T
     st = None
     try:
-        for i in range(PIPELINE_SEGMENTS):
-            st = integrate(int(bounds[2 * i + 2]))
+        for k0, k_half, k1 in _pieces(T):
+            st = integrate(k1)
             if st[0] != _lk.OK:
                 break
-            # two halves per piece, so that the last piece is shared by both threads
-            pieces.put((int(bounds[2 * i]), int(bounds[2 * i + 1])))
-            pieces.put((int(bounds[2 * i + 1]), int(bounds[2 * i + 2])))
+            # two halves per segment, so that the last segment is shared by both threads
+            pieces.put((k0, k_half))
+            pieces.put((k_half, k1))
         mine = drain(False) if st[0] == _lk.OK else 0
     finally:
         pieces.put(None)
         theirs = helper.result()
     return st, mine + theirs
+
+
+def _pieces(T):
+    """The segments ``(k0, k_half, k1)`` of a pipelined run's ``T`` output points.
+
+    ``PIPELINE_SEGMENTS`` equal segments, the first of them cut at 1, 2, 4, ... blocks of the output kernel:
+    the run's transient takes about a third of the integration for the first twenty points, so small first
+    segments hand the second thread its first points sooner.  Every boundary but ``T`` is on a whole block
+    (a partial block costs a whole one).
+    """
+    L = _lk.LANES
+    edges = np.round(np.linspace(0, T, PIPELINE_SEGMENTS + 1) / (2 * L)).astype(int) * (2 * L)
+    edges = [int(k) for k in edges[1:-1] if 0 < k < T] + [T]
+    early, k = [], 2 * L
+    while k < edges[0]:
+        early.append(k)
+        k *= 2
+    out, k0 = [], 0
+    for k1 in early + edges:
+        if k1 > k0:
+            half = k0 + (k1 - k0) // (2 * L) * L if k1 - k0 >= 2 * L else k1
+            out.append((k0, half, k1))
+            k0 = k1
+    return out
 
 
 _BDF = len(_lk.METHODS)

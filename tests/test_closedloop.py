@@ -259,6 +259,18 @@ _FORK_SCRIPT = textwrap.dedent("""
 
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this platform")
+@pytest.mark.parametrize("T", [1, 2, 63, 64, 65, 700, 10001])
+def test_pipeline_segments_cover_the_grid_on_whole_blocks(T):
+    from dqlib import _loop_kernels as lk
+    from dqlib.closedloop import _pieces
+
+    segments = _pieces(T)
+    assert segments[0][0] == 0 and segments[-1][2] == T
+    for (k0, half, k1), nxt in zip(segments, segments[1:] + [(T, T, T)]):
+        assert k0 < k1 and k0 <= half <= k1 and nxt[0] == k1
+        assert k0 % lk.LANES == 0 and (half % lk.LANES == 0 or half == T)
+
+
 def test_a_forked_child_gets_its_own_output_thread():
     env = dict(os.environ, NUMBA_NUM_THREADS="2", PYTHONPATH=str(ROOT))
     res = subprocess.run([sys.executable, "-c", _FORK_SCRIPT], env=env, capture_output=True, text=True, timeout=600)
