@@ -402,7 +402,7 @@ def closed_loop(repeat, runs=1000, threads=2):
                       "ms": 1e3 * med(lambda: simulate_robot_fast(*args, threads=threads, **kw), repeat),
                       "max |dq| / max |q| vs Radau 1e-12": float(np.abs(run.q - ref.q).max()) / scale})
     return {"times_s": rows, "speedups_vs_simulate_robot": {k: old_t / v for k, v in rows.items()},
-            "per_evaluation_us": kernel_costs(s, c, repeat), "tolerance_trade": trade, "reference_error": agreement["simulate_robot vs Radau 1e-12: max |dq| / max |q|"],
+            "per_evaluation_us": kernel_costs(s, c, repeat), "output_loop_ms_per_cpu": cpu_speeds(s, c, repeat), "tolerance_trade": trade, "reference_error": agreement["simulate_robot vs Radau 1e-12: max |dq| / max |q|"],
             "batch_total_s": total, "batch_runs": runs, "threads": threads, "agreement": agreement,
             "fast_steps": int(fast.info["steps"]), "fast_nfev": int(fast.info["nfev"]),
             "fast_nfev_difference_quotient_jacobian": int(fd.info["nfev"]),
@@ -425,6 +425,35 @@ def bdf_integration(s, c, t, rtol):
     st = bk.bdf_resume(P["q0"][0], t, cl._params(P, 0), rtol, rtol / 100, cl._initial_step(t), np.inf, 10**6, 2,
                        Q, t.size, bk.bdf_state(P["n"]))
     return st[1]
+
+
+def cpu_speeds(s, c, repeat):
+    """Milliseconds of the Section V run's 10 001 outputs (one thread) pinned to each CPU in turn, median of
+    ``repeat`` rounds: the CPUs of a shared virtual machine need not be equally fast, and the two-thread rows
+    use both.  Empty where the system cannot pin a thread (``os.sched_setaffinity``)."""
+    if not hasattr(os, "sched_setaffinity"):
+        return {}
+    from dqlib import _loop_kernels as lk, closedloop as cl
+    from dqlib.experiment import time_grid
+
+    P, t, _ = cl._single_prepare(s.robot, c, s.q_init, s.x_d, s.B, s.omega, time_grid(10.0, 1e-3), "J+B", None)
+    p, n, T = cl._params(P, 0), P["n"], t.size
+    Q = np.empty((T, n))
+    lk.rodas(P["q0"][0], t, p, cl.FAST_RTOL, cl.FAST_ATOL, cl._initial_step(t), np.inf, 10**6, 2, Q,
+             cl._method("Rodas4P2"))
+    arrays = (np.empty((T, 8)), np.empty((T, 8)), np.empty((T, n)), np.empty((T, n)))
+    cpus = sorted(os.sched_getaffinity(0))
+    times = {cpu: [] for cpu in cpus}
+    try:
+        for _ in range(repeat):
+            for cpu in cpus:
+                os.sched_setaffinity(0, {cpu})
+                start = time.perf_counter()
+                lk.outputs_range(Q, t, p, *arrays, True, True, True, True, 0, T)
+                times[cpu].append(time.perf_counter() - start)
+    finally:
+        os.sched_setaffinity(0, cpus)
+    return {f"CPU {cpu}": 1e3 * statistics.median(v) for cpu, v in times.items()}
 
 
 def interleaved_medians(fns, repeat):

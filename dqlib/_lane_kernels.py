@@ -8,8 +8,9 @@ idle.  The points are independent, so here the same arithmetic runs on a block o
 and every operation a loop over the lanes, which LLVM's loop vectorizer turns into SIMD
 instructions.  Three rules make it do so (each measured; without them the loops stay scalar):
 
-* the lane count ``nl`` is a run-time value (LLVM would otherwise unroll the short loops into
-  scalar code before the vectorizer sees them);
+* the lane loops run over 32 lanes, a compile-time constant at the calls: eight lanes were unrolled into
+  scalar code before the vectorizer saw them (numba leaves LLVM's SLP vectorizer, which handles unrolled
+  code, switched off), and a run-time count ran at half the speed (run-time overlap checks and remainders);
 * every work buffer is a flat array whose rows sit ``LANES`` apart (``X[r * LANES + l]``), so that
   two rows of one buffer are a constant distance apart, which LLVM can prove do not overlap; a
   loop never reads and writes different rows of the same buffer at a distance it cannot compute
@@ -25,8 +26,8 @@ pivot ratio beyond ``MAX_NORMAL_COND``), the lane code flags the point and
 Buffer layouts, for ``n`` joints (``B[(row) * LANES + l]``): ``CSD`` (n, 3): each joint's half-angle
 cosine, sine and offset; ``X``, ``V``, ``Pa``, ``Pb`` (8,); ``F``, ``J``, ``A`` (n, 8): the frames and
 the Jacobian's and the law matrix's columns (column ``i``, entry ``r`` at row ``8 i + r``); ``L``
-(n, n): the Cholesky factor; ``U`` (n,); ``flags`` (3,): the smallest and largest pivot and the
-SVD flag.
+(n, n): ``A^T A``, then the Cholesky factor's lower triangle; ``D`` (n,): the factor's diagonal; ``S``
+(1,): a scratch row; ``U`` (n,); ``flags`` (3,): the smallest and largest pivot and the SVD flag.
 
 The functions are compiled with ``error_model="numpy"``: a division by zero gives ``inf`` or
 ``nan`` instead of raising (only a flagged point can meet one), which keeps a branch out of the loops.
