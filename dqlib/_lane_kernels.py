@@ -46,7 +46,7 @@ LANES = 32
 
 #: ``njit`` options of the lane kernels (see the module docstring).
 LANE = {"cache": True, "_nrt": False, "error_model": "numpy"}
-_INLINE = {"cache": True, "_nrt": False, "error_model": "numpy", "inline": "always"}
+_INLINE = dict(LANE, inline="always")
 
 _N = LANES
 

@@ -454,7 +454,7 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     """Integrate one run and compute its outputs; returns (integrator status tuple, output SVD fallbacks).
 
     With one thread: the integration, then the outputs.  With two or more: the output grid is cut
-    into segments (:func:`_pieces`); this thread integrates segment after segment
+    into segments (:func:`_segments`); this thread integrates segment after segment
     (:func:`dqlib._loop_kernels.rodas_resume` or :func:`dqlib._bdf_kernel.bdf_resume`, the same
     steps as one call) while a second thread
     computes the outputs of the segments already integrated, and this thread joins in once the
@@ -495,13 +495,14 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     helper = _WORKER[0].submit(drain, True)
     st = None
     try:
-        for k0, k_half, k1 in _pieces(T):
+        for k0, k_half, k1 in _segments(T):
             st = integrate(k1)
             if st[0] != _lk.OK:
                 break
             # two halves per segment, so that the last segment is shared by both threads
             pieces.put((k0, k_half))
-            pieces.put((k_half, k1))
+            if k_half < k1:
+                pieces.put((k_half, k1))
         mine = drain(False) if st[0] == _lk.OK else 0
     finally:
         pieces.put(None)
@@ -509,13 +510,14 @@ def _pipelined_run(q0, t, p, settings, method, Q, arrays, flags, threads):
     return st, mine + theirs
 
 
-def _pieces(T):
-    """The segments ``(k0, k_half, k1)`` of a pipelined run's ``T`` output points.
+def _segments(T):
+    """The segments ``(k0, k_half, k1)`` of a pipelined run's ``T`` output points, each handed over as two halves.
 
-    ``PIPELINE_SEGMENTS`` equal segments, the first of them cut at 1, 2, 4, ... blocks of the output kernel:
-    the run's transient takes about a third of the integration for the first twenty points, so small first
-    segments hand the second thread its first points sooner.  Every boundary but ``T`` is on a whole block
-    (a partial block costs a whole one).
+    ``PIPELINE_SEGMENTS`` equal segments, the first of them cut at 2, 4, 8, ... blocks of the output kernel
+    (halves of 1, 2, 4, ... blocks): the run's transient takes about a third of the integration for the first
+    twenty points, so small first segments hand the second thread its first points sooner.  Every boundary but
+    ``T`` is on a whole block (a partial block costs a whole one); a segment shorter than two blocks is one
+    half (``k_half == k1``).
     """
     L = _lk.LANES
     edges = np.round(np.linspace(0, T, PIPELINE_SEGMENTS + 1) / (2 * L)).astype(int) * (2 * L)

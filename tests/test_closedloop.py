@@ -262,9 +262,9 @@ _FORK_SCRIPT = textwrap.dedent("""
 @pytest.mark.parametrize("T", [1, 2, 63, 64, 65, 700, 10001])
 def test_pipeline_segments_cover_the_grid_on_whole_blocks(T):
     from dqlib import _loop_kernels as lk
-    from dqlib.closedloop import _pieces
+    from dqlib.closedloop import _segments
 
-    segments = _pieces(T)
+    segments = _segments(T)
     assert segments[0][0] == 0 and segments[-1][2] == T
     for (k0, half, k1), nxt in zip(segments, segments[1:] + [(T, T, T)]):
         assert k0 < k1 and k0 <= half <= k1 and nxt[0] == k1
